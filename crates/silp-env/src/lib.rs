@@ -1,1 +1,38 @@
-//! placeholder
+//! The SILP collision environment (Luo, Kasaei, Schomaker, ICRA 2021, Sec. III and V-A).
+//!
+//! A UR5e with the gripper held down reaches goals around a box obstacle on a table.
+//! [`ReachEnv`] is one episode stream with the paper's reward and step semantics,
+//! [`VecEnv`] steps many into caller-provided buffers, [`TaskSampler`] draws the paper's
+//! three tasks with verified-reachable, collision-free starts and goals, and
+//! [`ArmCollision`] checks configurations (fast path, parry reference, and the rapier
+//! world in [`RapierScene`]).
+//!
+//! ```
+//! use silp_env::{EnvConfig, ReachEnv};
+//! let mut env = ReachEnv::new(EnvConfig::default(), 7).unwrap();
+//! env.reset(None).unwrap();
+//! let info = env.step(&[0.1, -0.2, 0.3]).unwrap();
+//! assert!(info.reward <= 1.0);
+//! ```
+
+mod collision;
+mod env;
+mod error;
+pub mod mcap_log;
+mod rapier_world;
+mod reward;
+mod task;
+mod vec_env;
+mod workspace;
+
+pub use collision::{ArmCollision, Contact, PlacedShape, MAX_FRAMES, TABLE_EXEMPT_LINKS};
+pub use env::{ActionMode, EnvConfig, ReachEnv, StepInfo};
+pub use error::{EnvError, Result};
+pub use rapier_world::RapierScene;
+pub use reward::{distance, RewardConfig};
+pub use task::{
+    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, TASK1_GOAL, TASK1_OBSTACLE_XY,
+    TASK1_START, TASK_NAMES,
+};
+pub use vec_env::{split_seed, StepBuffers, VecEnv};
+pub use workspace::{Aabb, WORKSPACE};

@@ -1,0 +1,327 @@
+//! One reaching environment: the paper's MDP (Sec. III-B) on the UR5e.
+//!
+//! Step semantics: the action (in `[−1, 1]^3`) moves the active joints by `0.125·a` rad,
+//! saturating at the joint limits. If the new configuration collides with the table or
+//! the obstacle, or the TCP leaves the workspace, the step is a collision: reward −10, the
+//! arm is put back where it was, and the env executes a random collision-free action to
+//! continue (the paper: "we reset the agent and the environment one step back and
+//! randomly select a valid action"). Reaching within `err` of the goal gives +1 and ends
+//! the episode; otherwise the reward is `−|ee − g|`. After `max_steps` steps the episode
+//! is truncated.
+
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use silp_kin::{RobotModel, STATE_DIM};
+
+use crate::collision::ArmCollision;
+use crate::error::{EnvError, Result};
+use crate::reward::RewardConfig;
+use crate::task::{Episode, SamplerStats, TaskId, TaskSampler};
+use crate::workspace::{Aabb, WORKSPACE};
+
+/// What to do with finite actions outside `[−1, 1]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ActionMode {
+    /// Clip each entry to `[−1, 1]` (what gymnasium's `ClipAction` and SB3 do); the step
+    /// reports `clipped = true`.
+    #[default]
+    Clip,
+    /// Reject the action with [`EnvError::ActionOutOfBounds`].
+    Strict,
+}
+
+/// Environment settings. The defaults are the decisions documented in `docs/DESIGN.md`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvConfig {
+    /// Which task to sample episodes from.
+    pub task: TaskId,
+    /// Episode limit `T` (default 100, Luo et al. IJCNN 2020).
+    pub max_steps: u32,
+    /// Reward values and success radius.
+    pub reward: RewardConfig,
+    /// End-effector workspace; leaving it counts as a collision.
+    pub workspace: Aabb,
+    /// Out-of-range action handling.
+    pub action_mode: ActionMode,
+    /// Random actions tried to find a collision-free continuation after a collision.
+    pub recovery_tries: u32,
+    /// Flange→TCP length (m); `None` keeps the URDF's 0.235.
+    pub tool_length: Option<f64>,
+    /// A URDF to load instead of the shipped one.
+    pub urdf: Option<std::path::PathBuf>,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            task: TaskId::Task2,
+            max_steps: 100,
+            reward: RewardConfig::default(),
+            workspace: WORKSPACE,
+            action_mode: ActionMode::Clip,
+            recovery_tries: 100,
+            tool_length: None,
+            urdf: None,
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Checks every value; errors name the setting.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field, value: String, reason| Err(EnvError::InvalidConfig { field, value, reason });
+        if self.max_steps == 0 {
+            return bad("max_steps", "0".into(), "must be at least 1");
+        }
+        let r = &self.reward;
+        if !(r.success_radius.is_finite() && r.success_radius > 0.0) {
+            return bad("success_radius", r.success_radius.to_string(), "must be positive and finite");
+        }
+        if !(r.collision.is_finite() && r.success.is_finite()) {
+            return bad("reward", format!("{r:?}"), "rewards must be finite");
+        }
+        let w = &self.workspace;
+        if (0..3).any(|k| !(w.min[k].is_finite() && w.max[k].is_finite() && w.min[k] < w.max[k])) {
+            return bad("workspace", format!("{w:?}"), "needs finite min < max on every axis");
+        }
+        if let Some(t) = self.tool_length {
+            if !(t.is_finite() && t > 0.0) {
+                return bad("tool_length", t.to_string(), "must be positive and finite");
+            }
+        }
+        Ok(())
+    }
+
+    /// Loads the robot and prepares the collision shapes this config asks for.
+    pub fn build_arm(&self) -> Result<ArmCollision> {
+        self.validate()?;
+        let mut robot = match &self.urdf {
+            Some(p) => RobotModel::from_urdf_file(p)?,
+            None => RobotModel::default(),
+        };
+        if let Some(t) = self.tool_length {
+            robot = robot.with_tool_length(t)?;
+        }
+        ArmCollision::new(&robot)
+    }
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    /// Reward of the transition.
+    pub reward: f64,
+    /// The goal was reached (episode over).
+    pub terminated: bool,
+    /// The step limit was hit without success.
+    pub truncated: bool,
+    /// The commanded motion collided (or left the workspace) and was stepped back.
+    pub collided: bool,
+    /// The TCP is within the success radius of the goal after the step.
+    pub success: bool,
+    /// The action was clipped to `[−1, 1]`.
+    pub clipped: bool,
+    /// After a collision: the random action executed to continue, if one was found.
+    pub recovery_action: Option<[f64; 3]>,
+}
+
+/// A single reaching environment with its own seeded random stream.
+#[derive(Clone, Debug)]
+pub struct ReachEnv {
+    cfg: EnvConfig,
+    arm: Arc<ArmCollision>,
+    sampler: TaskSampler,
+    rng: ChaCha8Rng,
+    joints: [f64; 3],
+    ee: [f64; 3],
+    episode: Option<Episode>,
+    t: u32,
+    done: bool,
+}
+
+impl ReachEnv {
+    /// A new env; call [`Self::reset`] before stepping.
+    pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self> {
+        let arm = Arc::new(cfg.build_arm()?);
+        Ok(Self::with_arm(cfg, arm, seed))
+    }
+
+    /// A new env sharing already-built collision shapes (used by [`crate::VecEnv`]).
+    pub fn with_arm(cfg: EnvConfig, arm: Arc<ArmCollision>, seed: u64) -> Self {
+        let sampler = TaskSampler::new(cfg.task, cfg.reward.success_radius);
+        Self {
+            cfg,
+            arm,
+            sampler,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            joints: [0.0; 3],
+            ee: [0.0; 3],
+            episode: None,
+            t: 0,
+            done: true,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+    /// The robot model.
+    pub fn robot(&self) -> &RobotModel {
+        self.arm.robot()
+    }
+    /// The collision shapes.
+    pub fn arm(&self) -> &ArmCollision {
+        &self.arm
+    }
+    /// The current episode, if one was started.
+    pub fn episode(&self) -> Option<&Episode> {
+        self.episode.as_ref()
+    }
+    /// Current active joints.
+    pub fn joints(&self) -> [f64; 3] {
+        self.joints
+    }
+    /// Current TCP position.
+    pub fn ee(&self) -> [f64; 3] {
+        self.ee
+    }
+    /// Steps taken in this episode.
+    pub fn elapsed(&self) -> u32 {
+        self.t
+    }
+    /// Whether the episode has ended.
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+    /// Sampler counts since construction.
+    pub fn sampler_stats(&self) -> SamplerStats {
+        self.sampler.stats
+    }
+
+    /// Starts a new episode drawn from the task; `Some(seed)` first reseeds the stream.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<()> {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        let ep = self.sampler.sample(&mut self.rng, &self.arm)?;
+        self.start(ep);
+        Ok(())
+    }
+
+    /// Starts the given episode. Errors if its start is outside the limits, collides or
+    /// leaves the workspace, or if any number is non-finite.
+    pub fn reset_to(&mut self, ep: Episode) -> Result<()> {
+        self.robot().check_active(&ep.start_joints)?;
+        let finite = ep.goal.iter().chain(ep.obstacle.min.iter()).chain(ep.obstacle.max.iter()).all(|v| v.is_finite());
+        if !finite {
+            return Err(EnvError::InvalidState { reason: format!("non-finite goal or obstacle in {ep:?}") });
+        }
+        let ee = self.robot().tcp_position(&ep.start_joints);
+        if !self.cfg.workspace.contains(&ee) {
+            return Err(EnvError::InvalidState { reason: format!("start TCP {ee:?} is outside the workspace") });
+        }
+        let c = self.arm.check(&ep.start_joints, &ep.obstacle);
+        if c.is_collision() {
+            return Err(EnvError::InvalidState { reason: format!("start configuration collides: {c:?}") });
+        }
+        self.start(Episode { start_ee: ee, ..ep });
+        Ok(())
+    }
+
+    fn start(&mut self, ep: Episode) {
+        self.joints = ep.start_joints;
+        self.ee = ep.start_ee;
+        self.episode = Some(ep);
+        self.t = 0;
+        self.done = false;
+    }
+
+    /// Writes the 15-d state `(j1..j3, ee, obstacle box, goal)` into `out[..15]`.
+    pub fn observe(&self, out: &mut [f64]) {
+        out[0..3].copy_from_slice(&self.joints);
+        out[3..6].copy_from_slice(&self.ee);
+        if let Some(ep) = &self.episode {
+            out[6..12].copy_from_slice(&ep.obstacle.to_paper());
+            out[12..15].copy_from_slice(&ep.goal);
+        }
+    }
+
+    /// The 15-d state as an array.
+    pub fn observation(&self) -> [f64; STATE_DIM] {
+        let mut o = [0.0; STATE_DIM];
+        self.observe(&mut o);
+        o
+    }
+
+    /// Checks an action and returns it clipped per the action mode.
+    pub fn check_action(&self, a: &[f64], env: usize) -> Result<([f64; 3], bool)> {
+        if a.len() != 3 {
+            return Err(EnvError::WrongLength { what: "action", expected: 3, got: a.len() });
+        }
+        if let Some(index) = a.iter().position(|v| !v.is_finite()) {
+            return Err(EnvError::NonFiniteAction { env, index, value: a[index] });
+        }
+        if let Some(index) = a.iter().position(|v| v.abs() > 1.0) {
+            if self.cfg.action_mode == ActionMode::Strict {
+                return Err(EnvError::ActionOutOfBounds { env, index, value: a[index] });
+            }
+            return Ok((std::array::from_fn(|k| a[k].clamp(-1.0, 1.0)), true));
+        }
+        Ok(([a[0], a[1], a[2]], false))
+    }
+
+    /// Whether moving to `joints` is valid: TCP inside the workspace, no contact.
+    #[inline]
+    fn valid(&self, joints: &[f64; 3], obstacle: &Aabb) -> Option<[f64; 3]> {
+        let ee = self.robot().tcp_position(joints);
+        if !self.cfg.workspace.contains(&ee) || self.arm.check(joints, obstacle).is_collision() {
+            return None;
+        }
+        Some(ee)
+    }
+
+    /// Takes one step. Errors (and changes nothing) on a bad action or a finished episode.
+    pub fn step(&mut self, action: &[f64]) -> Result<StepInfo> {
+        let (a, clipped) = self.check_action(action, 0)?;
+        self.step_checked(&a, clipped)
+    }
+
+    /// [`Self::step`] for an action already checked by [`Self::check_action`].
+    pub fn step_checked(&mut self, a: &[f64; 3], clipped: bool) -> Result<StepInfo> {
+        let Some(ep) = self.episode.filter(|_| !self.done) else {
+            return Err(EnvError::NeedsReset);
+        };
+        let mut info = StepInfo { clipped, ..StepInfo::default() };
+        let next = self.robot().step_joints(&self.joints, a);
+        self.t += 1;
+        match self.valid(&next, &ep.obstacle) {
+            Some(ee) => {
+                self.joints = next;
+                self.ee = ee;
+                info.reward = self.cfg.reward.reward(&ee, &ep.goal, false);
+            }
+            None => {
+                info.collided = true;
+                info.reward = self.cfg.reward.collision;
+                for _ in 0..self.cfg.recovery_tries {
+                    let ar: [f64; 3] = std::array::from_fn(|_| self.rng.random_range(-1.0..=1.0));
+                    let jr = self.robot().step_joints(&self.joints, &ar);
+                    if let Some(ee) = self.valid(&jr, &ep.obstacle) {
+                        self.joints = jr;
+                        self.ee = ee;
+                        info.recovery_action = Some(ar);
+                        break;
+                    }
+                }
+            }
+        }
+        info.success = self.cfg.reward.is_success(&self.ee, &ep.goal);
+        info.terminated = info.success;
+        info.truncated = !info.terminated && self.t >= self.cfg.max_steps;
+        self.done = info.terminated || info.truncated;
+        Ok(info)
+    }
+}

@@ -1,0 +1,1 @@
+//! Rollout logging to MCAP (Foxglove well-known schemas, JSON encoding).

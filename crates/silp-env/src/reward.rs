@@ -1,0 +1,47 @@
+//! The paper's dense reward (Sec. III-B "Rewards").
+
+/// Reward settings. Defaults: collision −10, success +1 within 0.05 m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardConfig {
+    /// Success radius `err` (m). The paper leaves it open; SILP+ (RAS 2023) uses 0.05.
+    pub success_radius: f64,
+    /// Reward of a colliding transition.
+    pub collision: f64,
+    /// Reward of a transition that reaches the goal.
+    pub success: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self { success_radius: 0.05, collision: -10.0, success: 1.0 }
+    }
+}
+
+/// Euclidean distance between two points.
+#[inline]
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+impl RewardConfig {
+    /// `r(s, a, s')`: `collision` if `s'` collides; `success` if `|ee' − g| < err`;
+    /// otherwise `−|ee' − g|`.
+    #[inline]
+    pub fn reward(&self, ee_next: &[f64], goal: &[f64], collided: bool) -> f64 {
+        if collided {
+            return self.collision;
+        }
+        let d = distance(ee_next, goal);
+        if d < self.success_radius {
+            self.success
+        } else {
+            -d
+        }
+    }
+
+    /// Whether `ee` is within the success radius of `goal`.
+    #[inline]
+    pub fn is_success(&self, ee: &[f64], goal: &[f64]) -> bool {
+        distance(ee, goal) < self.success_radius
+    }
+}

@@ -1,0 +1,1 @@
+//! MCAP rollout tests (filled in by the MCAP work).
