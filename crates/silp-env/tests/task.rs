@@ -1,1 +1,79 @@
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use silp_env::{distance, ArmCollision, EnvConfig, TaskId, TaskSampler, TASK1_GOAL, TASK1_OBSTACLE_XY, TASK1_START, WORKSPACE};
 
+fn sampler_episodes(task: TaskId, n: usize) -> (Vec<silp_env::Episode>, ArmCollision, silp_env::SamplerStats) {
+    let arm = EnvConfig::default().build_arm().unwrap();
+    let mut s = TaskSampler::new(task, 0.05);
+    let mut rng = ChaCha8Rng::seed_from_u64(task.number() as u64);
+    let eps = (0..n).map(|_| s.sample(&mut rng, &arm).unwrap()).collect();
+    (eps, arm, s.stats)
+}
+
+fn common_checks(ep: &silp_env::Episode, arm: &ArmCollision) {
+    let robot = arm.robot();
+    robot.check_active(&ep.start_joints).unwrap();
+    let ee = robot.tcp_position(&ep.start_joints);
+    assert!(distance(&ee, &ep.start_ee) < 1e-12);
+    assert!(WORKSPACE.contains(&ep.start_ee) && WORKSPACE.contains(&ep.goal));
+    assert!(!arm.check(&ep.start_joints, &ep.obstacle).is_collision());
+    assert!(!arm.check_parry(&ep.start_joints, &ep.obstacle).is_collision());
+    // The goal has a collision-free gripper-down configuration within limits.
+    let goal_ok = robot.ik_gripper_down(&ep.goal).unwrap().iter().any(|s| !arm.check(&s.joints, &ep.obstacle).is_collision());
+    assert!(goal_ok, "{ep:?}");
+    // The obstacle stands on the table.
+    assert_eq!(ep.obstacle.min[2], 0.0);
+    assert!(distance(&ep.start_ee, &ep.goal) >= 0.05);
+}
+
+#[test]
+fn task1_regions() {
+    let (eps, arm, stats) = sampler_episodes(TaskId::Task1, 300);
+    for ep in &eps {
+        common_checks(ep, &arm);
+        assert!(TASK1_START.contains(&ep.start_ee), "{ep:?}");
+        assert!(TASK1_GOAL.contains(&ep.goal), "{ep:?}");
+        let c = ep.obstacle.center();
+        assert!(c[0] >= TASK1_OBSTACLE_XY.min[0] && c[0] <= TASK1_OBSTACLE_XY.max[0]);
+        assert!(c[1] >= TASK1_OBSTACLE_XY.min[1] && c[1] <= TASK1_OBSTACLE_XY.max[1]);
+        assert!((c[2] - 0.15).abs() < 1e-12, "paper: obstacle centre z = 0.15");
+        let size: Vec<f64> = (0..3).map(|k| ep.obstacle.max[k] - ep.obstacle.min[k]).collect();
+        assert!((size[0] - 0.2).abs() < 1e-12 && (size[1] - 0.2).abs() < 1e-12 && (size[2] - 0.3).abs() < 1e-12);
+    }
+    assert_eq!(stats.accepted, 300);
+    assert!(stats.draws > stats.accepted, "some draws are rejected: {stats:?}");
+}
+
+#[test]
+fn task2_distance_ordering() {
+    let (eps, arm, stats) = sampler_episodes(TaskId::Task2, 300);
+    for ep in &eps {
+        common_checks(ep, &arm);
+        let o = ep.obstacle.center();
+        let (d1, d2, d3) = (distance(&ep.start_ee, &o), distance(&ep.start_ee, &ep.goal), distance(&o, &ep.goal));
+        assert!(d2 > d1 && d1 > d3, "{d1} {d2} {d3}");
+    }
+    assert!(stats.order_rejected > 0);
+}
+
+#[test]
+fn task3_draws_all_three_shapes() {
+    let (eps, arm, _) = sampler_episodes(TaskId::Task3, 300);
+    let mut seen = [0usize; 3];
+    for ep in &eps {
+        common_checks(ep, &arm);
+        let w = ep.obstacle.max[0] - ep.obstacle.min[0];
+        let h = ep.obstacle.max[2] - ep.obstacle.min[2];
+        let k = silp_env::OBSTACLE_SHAPES.iter().position(|(sw, sh)| (sw - w).abs() < 1e-12 && (sh - h).abs() < 1e-12).unwrap();
+        seen[k] += 1;
+    }
+    assert!(seen.iter().all(|&c| c > 30), "{seen:?}");
+}
+
+#[test]
+fn task_names_parse_and_unknown_names_list_valid_ones() {
+    assert_eq!("2".parse::<TaskId>().unwrap(), TaskId::Task2);
+    assert_eq!("Task3".parse::<TaskId>().unwrap(), TaskId::Task3);
+    let e = "task9".parse::<TaskId>().unwrap_err().to_string();
+    assert!(e.contains("task9") && e.contains("1, 2, 3"), "{e}");
+}
