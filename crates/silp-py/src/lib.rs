@@ -1,1 +1,33 @@
-//! placeholder
+//! Python bindings of SILP, imported as `silp._silp` (use the `silp` package).
+//!
+//! Mirrors the core crates: `kin.rs` ↔ `silp-kin`, `env.rs`/`vec_env.rs` ↔ `silp-env`.
+//! Every error becomes an exception of `silp.errors` (see `errors.rs`); nothing panics
+//! across the boundary.
+
+mod arrays;
+mod env;
+mod errors;
+mod kin;
+mod vec_env;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let _ = env_logger::Builder::from_env(env_logger::Env::new().filter("SILP_LOG")).try_init();
+    m.add_class::<kin::Robot>()?;
+    m.add_class::<env::Env>()?;
+    m.add_class::<vec_env::VecEnv>()?;
+    m.add("STATE_DIM", silp_kin::STATE_DIM)?;
+    m.add("ACTION_SCALE", silp_kin::ACTION_SCALE)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(split_seed, m)?)?;
+    Ok(())
+}
+
+/// Per-env seed derived from a base seed (SplitMix64), as `VecEnv` uses.
+#[pyfunction]
+fn split_seed(seed: u64, index: u64) -> u64 {
+    silp_env::split_seed(seed, index)
+}

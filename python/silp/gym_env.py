@@ -1,0 +1,198 @@
+"""Gymnasium environments over the native simulator.
+
+Observations are goal-conditioned dicts, as gymnasium-robotics' ``GoalEnv`` and
+Stable-Baselines3's ``HerReplayBuffer`` expect:
+
+- ``observation`` (12,): joints j1..j3 (rad), end-effector xyz (m), obstacle box
+  (xmin, xmax, ymin, ymax, zmin, zmax);
+- ``achieved_goal`` (3,): end-effector xyz;
+- ``desired_goal`` (3,): goal xyz.
+
+Actions are in [-1, 1]^3 (joint change 0.125·a rad). Finite out-of-range actions are
+clipped (as gymnasium's ``ClipAction`` wrapper would) and flagged in ``info["clipped"]``;
+pass ``action_mode="strict"`` to raise ``ShapeError`` instead. NaN or inf raises
+``NonFiniteError``. The env truncates itself after ``max_steps`` (default 100), so it
+is registered without a ``TimeLimit`` wrapper.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from silp import _silp
+
+__all__ = ["SilpReachEnv", "SilpVectorEnv", "compute_reward", "register_envs"]
+
+#: Reward values of the paper (Sec. III-B).
+COLLISION_REWARD = -10.0
+SUCCESS_REWARD = 1.0
+
+
+def compute_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, success_radius: float = 0.05) -> np.ndarray:
+    """The paper's reward for (batches of) achieved and desired goals.
+
+    ``+1`` within ``success_radius``, ``-10`` where ``info`` says the step collided,
+    ``-|achieved - desired|`` otherwise. ``info`` may be one dict, a sequence/array of
+    dicts (as SB3's ``HerReplayBuffer`` passes), or None.
+    """
+    ag = np.asarray(achieved_goal, dtype=np.float64)
+    dg = np.asarray(desired_goal, dtype=np.float64)
+    d = np.linalg.norm(ag - dg, axis=-1)
+    r = np.where(d < success_radius, SUCCESS_REWARD, -d)
+    collided = _collided(info, d.shape)
+    return np.where(collided, COLLISION_REWARD, r)
+
+
+def _collided(info: Any, shape: tuple[int, ...]) -> np.ndarray:
+    if info is None:
+        return np.zeros(shape, dtype=bool)
+    if isinstance(info, dict):
+        c = info.get("collided", False)
+        return np.broadcast_to(np.asarray(c, dtype=bool), shape)
+    flat = np.asarray([bool(i.get("collided", False)) if isinstance(i, dict) else False for i in np.ravel(info)])
+    return flat.reshape(shape)
+
+
+def _spaces(robot: _silp.Robot) -> spaces.Dict:
+    lim = robot.active_limits
+    lo = np.concatenate([lim[:, 0], np.full(9, -2.0)])
+    hi = np.concatenate([lim[:, 1], np.full(9, 2.0)])
+    pos = spaces.Box(-2.0, 2.0, shape=(3,), dtype=np.float64)
+    return spaces.Dict(
+        {
+            "observation": spaces.Box(lo, hi, dtype=np.float64),
+            "achieved_goal": pos,
+            "desired_goal": pos,
+        }
+    )
+
+
+def _split(state: np.ndarray) -> dict[str, np.ndarray]:
+    return {"observation": state[..., :12], "achieved_goal": state[..., 3:6], "desired_goal": state[..., 12:15]}
+
+
+class SilpReachEnv(gym.Env):
+    """The UR5e reaching task of SILP as a goal-conditioned gymnasium env.
+
+    Args:
+        task: 1, 2 or 3 (the paper's tasks).
+        render_mode: not supported (use the ``silp-env`` CLI's MCAP output), must be None.
+        **kwargs: forwarded to ``silp.Env`` (max_steps, success_radius, action_mode,
+            tool_length, urdf, recovery_tries).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, task: int | str = 2, render_mode: str | None = None, **kwargs: Any) -> None:
+        if render_mode is not None:
+            raise _silp_errors().UnknownNameError(f"render_mode {render_mode!r}; this env has none (use the silp-env CLI for MCAP)")
+        self._env = _silp.Env(task=task, **kwargs)
+        self.observation_space = _spaces(self._env.robot)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64)
+        self.success_radius = self._env.success_radius
+        self._seeded = False
+
+    @property
+    def native(self) -> _silp.Env:
+        """The underlying ``silp.Env``."""
+        return self._env
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        super().reset(seed=seed)
+        if seed is None and not self._seeded:
+            seed = int(self.np_random.integers(0, 2**63 - 1))
+        self._seeded = True
+        state = self._env.reset(seed)
+        return _split(state), {"is_success": False}
+
+    def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
+        state, reward, terminated, truncated, collided, success, clipped = self._env.step(action)
+        info = {"is_success": success, "collided": collided, "clipped": clipped}
+        return _split(state), reward, terminated, truncated, info
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Vectorised reward, equal to what ``step`` returns for the same goals and info."""
+        return compute_reward(achieved_goal, desired_goal, info, self.success_radius)
+
+    def compute_terminated(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Whether the goal is reached (the episode terminates)."""
+        d = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+        return d < self.success_radius
+
+    def compute_truncated(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Never truncated by goals alone (the step limit is the env's own)."""
+        return np.zeros(np.shape(achieved_goal)[:-1], dtype=bool)
+
+
+class SilpVectorEnv(VectorEnv):
+    """N SILP envs stepped in one native call (``silp.VecEnv``), same-step auto-reset.
+
+    When env i finishes, ``infos["final_obs"]`` holds its last observation (a dict of
+    (N, ...) arrays, valid where ``infos["_final_obs"]`` is True) and the returned
+    observation is the first one of its next episode.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, task: int | str = 2, **kwargs: Any) -> None:
+        self._venv = _silp.VecEnv(task=task, num_envs=num_envs, **kwargs)
+        self.num_envs = num_envs
+        robot = _silp.Robot(tool_length=kwargs.get("tool_length"), urdf=kwargs.get("urdf"))
+        self.single_observation_space = _spaces(robot)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+        self.success_radius = self._venv.success_radius
+        self._seeded = False
+
+    @property
+    def native(self) -> _silp.VecEnv:
+        """The underlying ``silp.VecEnv``."""
+        return self._venv
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        if seed is None and not self._seeded:
+            seed = int(np.random.SeedSequence().entropy % (2**63))
+        self._seeded = True
+        obs = self._venv.reset(seed).copy()
+        return _split(obs), {}
+
+    def step(self, actions: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, dict]:
+        obs, reward, terminated, truncated, collided, final_obs = self._venv.step(actions)
+        done = terminated | truncated
+        infos: dict[str, Any] = {"is_success": terminated.copy(), "collided": collided.copy()}
+        if done.any():
+            infos["final_obs"] = _split(final_obs.copy())
+            infos["_final_obs"] = done.copy()
+        return _split(obs.copy()), reward.copy(), terminated.copy(), truncated.copy(), infos
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Vectorised reward (see :func:`compute_reward`)."""
+        return compute_reward(achieved_goal, desired_goal, info, self.success_radius)
+
+
+def _silp_errors() -> Any:
+    from silp import errors
+
+    return errors
+
+
+def register_envs() -> None:
+    """Registers ``silp/Reach-Task{1,2,3}-v0`` (single and vector entry points). Idempotent."""
+    for task in (1, 2, 3):
+        env_id = f"silp/Reach-Task{task}-v0"
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point="silp.gym_env:SilpReachEnv",
+            vector_entry_point="silp.gym_env:SilpVectorEnv",
+            kwargs={"task": task},
+            max_episode_steps=None,
+            disable_env_checker=False,
+        )
