@@ -1,0 +1,137 @@
+"""silp.Env / silp.VecEnv: determinism, semantics, errors, hostile inputs."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import silp
+
+
+def run(env, seed, steps=300):
+    rng = np.random.default_rng(seed)
+    out = [env.reset(seed).copy()]
+    for _ in range(steps):
+        s, r, term, trunc, coll, succ, clip = env.step(rng.uniform(-1, 1, 3))
+        out.append(np.append(s, [r, coll]))
+        if term or trunc:
+            out.append(env.reset())
+    return np.concatenate(out)
+
+
+def test_same_seed_same_episode_bit_identical():
+    a = run(silp.Env(task=3), 7)
+    b = run(silp.Env(task=3), 7)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != run(silp.Env(task=3), 8).tobytes()
+
+
+def test_unknown_task_lists_valid():
+    with pytest.raises(silp.UnknownNameError, match="1, 2, 3"):
+        silp.Env(task=9)
+    with pytest.raises(silp.UnknownNameError):
+        silp.Env(task="task4")
+    with pytest.raises(silp.UnknownNameError, match="clip"):
+        silp.Env(action_mode="wrap")
+    with pytest.raises(silp.InvalidConfigError, match="max_steps"):
+        silp.Env(max_steps=0)
+
+
+def test_step_errors_change_nothing():
+    env = silp.Env(seed=3)
+    with pytest.raises(silp.EpisodeOverError):
+        env.step(np.zeros(3))
+    s0 = env.reset()
+    with pytest.raises(silp.NonFiniteError):
+        env.step(np.array([np.nan, 0, 0]))
+    with pytest.raises(silp.ShapeError):
+        env.step(np.zeros(4))
+    with pytest.raises(silp.ShapeError):
+        env.step(np.zeros((1, 3)))
+    assert env.elapsed == 0
+    np.testing.assert_array_equal(env.observation(), s0)
+    strict = silp.Env(seed=3, action_mode="strict")
+    strict.reset()
+    with pytest.raises(silp.ShapeError, match="outside"):
+        strict.step(np.array([0, 1.5, 0]))
+
+
+def test_reset_to_validates():
+    env = silp.Env()
+    env.reset()
+    ep = env.episode
+    s = env.reset_to(ep["start_joints"], ep["obstacle"], ep["goal"])
+    np.testing.assert_allclose(s[3:6], ep["start_ee"], atol=1e-12)
+    with pytest.raises(silp.JointLimitError):
+        env.reset_to(np.array([0.0, 1.0, 0.0]), ep["obstacle"], ep["goal"])
+    with pytest.raises(silp.InvalidInputError, match="collides"):
+        env.reset_to(ep["start_joints"], np.array([-1, 1, -1, 1, 0, 1.0]), ep["goal"])
+
+
+def test_vec_env_buffers_and_autoreset():
+    v = silp.VecEnv(task=2, num_envs=16, seed=5, max_steps=10)
+    obs = v.reset()
+    assert obs.shape == (16, 15)
+    rng = np.random.default_rng(0)
+    finished = 0
+    for _ in range(25):
+        o, r, te, tr, co, fo = v.step(rng.uniform(-1, 1, (16, 3)))
+        assert o is obs  # the object's own buffer, no per-step allocation
+        done = te | tr
+        finished += done.sum()
+        assert np.isfinite(o).all() and np.isfinite(r).all()
+        assert (r[co] == -10).all()
+        if done.any():
+            assert np.isfinite(fo[done]).all()
+    assert finished >= 16 * 2
+    assert (v.elapsed() < 10).all()
+
+
+def test_vec_env_step_into_and_errors():
+    n = 4
+    v = silp.VecEnv(num_envs=n, seed=1)
+    v.reset(seed=2)
+    bufs = [np.zeros((n, 15)), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool), np.zeros((n, 15))]
+    v.step_into(np.zeros((n, 3)), *bufs)
+    assert np.isfinite(bufs[0]).all() and (bufs[0] != 0).any()
+    with pytest.raises(silp.ShapeError):
+        v.step(np.zeros((n + 1, 3)))
+    a = np.zeros((n, 3))
+    a[2, 1] = np.inf
+    with pytest.raises(silp.NonFiniteError, match="env 2"):
+        v.step(a)
+    with pytest.raises(silp.ShapeError):
+        v.step_into(np.zeros((n, 3)), np.zeros((n, 14)), *bufs[1:])
+    with pytest.raises(silp.InvalidConfigError):
+        silp.VecEnv(num_envs=0)
+
+
+def test_vec_env_seeding_matches_single_envs():
+    v = silp.VecEnv(task=1, num_envs=3, seed=11)
+    obs = v.reset().copy()
+    for i in range(3):
+        e = silp.Env(task=1, seed=silp.split_seed(11, i))
+        np.testing.assert_array_equal(e.reset(), obs[i])
+
+
+@given(hnp.arrays(np.float64, (8, 3), elements=st.floats(allow_nan=True, allow_infinity=True, width=64)))
+def test_hostile_actions_never_nan(actions):
+    v = silp.VecEnv(num_envs=8, seed=0)
+    v.reset()
+    if not np.isfinite(actions).all():
+        with pytest.raises(silp.NonFiniteError):
+            v.step(actions)
+        return
+    o, r, *_ = v.step(actions)
+    assert np.isfinite(o).all() and np.isfinite(r).all()
+
+
+@given(st.one_of(st.none(), st.text(max_size=5), st.lists(st.floats(), max_size=5), st.integers()))
+def test_hostile_action_objects_raise_named_errors(obj):
+    env = silp.Env()
+    env.reset()
+    try:
+        env.step(obj)
+    except silp.SilpError:
+        pass

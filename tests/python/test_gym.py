@@ -1,0 +1,67 @@
+"""Gymnasium API: env checker, registration, compute_reward consistency, vector env."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import silp
+
+
+@pytest.mark.parametrize("task", [1, 2, 3])
+def test_env_checker_passes(task):
+    env = gym.make(f"silp/Reach-Task{task}-v0")
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_compute_reward_equals_step_reward():
+    env = silp.SilpReachEnv(task=2)
+    obs, _ = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    ags, dgs, infos, rewards = [], [], [], []
+    for _ in range(400):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 3))
+        ags.append(obs["achieved_goal"])
+        dgs.append(obs["desired_goal"])
+        infos.append(info)
+        rewards.append(r)
+        if term or trunc:
+            obs, _ = env.reset()
+    got = env.compute_reward(np.array(ags), np.array(dgs), np.array(infos))
+    np.testing.assert_array_equal(got, np.array(rewards))
+    assert any(i["collided"] for i in infos)
+    # Relabelled with another goal (HER): reward is -distance, +1 within err, -10 on collisions.
+    g = np.array(ags[::-1])
+    relabelled = env.compute_reward(np.array(ags), g, infos)
+    d = np.linalg.norm(np.array(ags) - g, axis=-1)
+    coll = np.array([i["collided"] for i in infos])
+    np.testing.assert_array_equal(relabelled, np.where(coll, -10.0, np.where(d < 0.05, 1.0, -d)))
+
+
+def test_reset_seed_reproducible():
+    env = gym.make("silp/Reach-Task3-v0")
+    a, _ = env.reset(seed=42)
+    b, _ = env.reset(seed=42)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_vector_env_same_step_autoreset():
+    venv = gym.make_vec("silp/Reach-Task2-v0", num_envs=8, vectorization_mode="vector_entry_point", max_steps=5)
+    obs, _ = venv.reset(seed=1)
+    assert obs["observation"].shape == (8, 12)
+    seen_final = False
+    for _ in range(6):
+        obs, r, te, tr, info = venv.step(venv.action_space.sample())
+        assert r.shape == (8,)
+        if "final_obs" in info:
+            seen_final = True
+            m = info["_final_obs"]
+            assert m.any()
+            assert np.isfinite(info["final_obs"]["achieved_goal"][m]).all()
+    assert seen_final
+
+
+def test_render_mode_rejected():
+    with pytest.raises(silp.UnknownNameError):
+        silp.SilpReachEnv(render_mode="human")
