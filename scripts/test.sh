@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Sets up (scripts/setup.sh) and runs every test: the Rust workspace, then Python.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/silp/target}"
+scripts/setup.sh
+cargo test --release --workspace --exclude silp-py
+export SILP_ENV_BIN="$CARGO_TARGET_DIR/release/silp-env"
+.venv/bin/python -m pytest tests/python -q
+if [ -f python/silp/_silp.pyi ]; then
+  .venv/bin/python -m mypy.stubtest silp._silp --ignore-missing-stub
+fi
+echo "all tests passed"
