@@ -1,0 +1,1 @@
+//! SILP planning (placeholder until the planner lands).
