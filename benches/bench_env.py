@@ -68,6 +68,28 @@ def bench_vecenv(actions: np.ndarray, batch: int, reps: int) -> dict:
     return {"mode": f"vecenv_batch{batch}", "steps": calls * batch, "reps": rates, "cpu_reps": cpu, "coll_frac": coll}
 
 
+def bench_task2_random(batch: int, reps: int, calls: int = 400) -> dict:
+    """The training workload: Task 2 episodes (T = 100, auto-reset with the sampler) under
+    uniform random actions; includes episode sampling and a realistic collision rate."""
+    v = silp.VecEnv(task=2, num_envs=batch, seed=0)
+    acts = np.random.default_rng(1).uniform(-1, 1, (calls, batch, 3))
+    rates, cpu, coll = [], [], 0.0
+    for r in range(reps):
+        v.reset(seed=r)
+        n_coll = 0
+
+        def run():
+            nonlocal n_coll
+            for k in range(calls):
+                n_coll += int(v.step(acts[k])[4].sum())
+
+        w, c = timed(run)
+        rates.append(calls * batch / w)
+        cpu.append(calls * batch / c)
+        coll = n_coll / (calls * batch)
+    return {"mode": f"vecenv_task2_random_batch{batch}", "steps": calls * batch, "reps": rates, "cpu_reps": cpu, "coll_frac": coll}
+
+
 def bench_single(actions: np.ndarray, reps: int, gym_api: bool) -> dict:
     if gym_api:
         env = silp.SilpReachEnv(task=2, max_steps=10**9)
@@ -105,19 +127,21 @@ def bench_single(actions: np.ndarray, reps: int, gym_api: bool) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--walk", default=os.environ.get("SILP_WALK", os.path.expanduser("~/anchors/walk_deltas.f64")))
-    p.add_argument("--modes", default="vecenv,gym,env")
+    p.add_argument("--modes", default="vecenv,task2,gym,env")
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--batch", type=int, default=256)
     args = p.parse_args()
     for mode in args.modes.split(","):
         if mode == "vecenv":
             r = bench_vecenv(load_walk(args.walk, 200_000), args.batch, args.reps)
+        elif mode == "task2":
+            r = bench_task2_random(args.batch, args.reps)
         elif mode == "gym":
             r = bench_single(load_walk(args.walk, 50_000), args.reps, gym_api=True)
         elif mode == "env":
             r = bench_single(load_walk(args.walk, 50_000), args.reps, gym_api=False)
         else:
-            raise SystemExit(f"unknown mode {mode!r}; valid: vecenv, gym, env")
+            raise SystemExit(f"unknown mode {mode!r}; valid: vecenv, task2, gym, env")
         med = float(np.median(r["reps"]))
         line = {
             "kind": "rate",
