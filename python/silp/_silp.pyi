@@ -1,7 +1,7 @@
 """Type stubs of the native module ``silp._silp`` (see the Rust crate ``silp-py``)."""
 
 from os import PathLike
-from typing import Any, final
+from typing import Any, Callable, final
 
 
 import numpy as np
@@ -19,6 +19,30 @@ __version__: str
 
 def split_seed(seed: int, index: int) -> int:
     """Per-env seed derived from a base seed (SplitMix64), as ``VecEnv`` uses."""
+
+def record_mcap(
+    path: str | PathLike[str],
+    policy: Callable[[_F64], _ArrayLike],
+    task: int | str | None = None,
+    episodes: int = 10,
+    seed: int = 0,
+    max_steps: int = 100,
+    success_radius: float = 0.05,
+) -> dict[str, Any]:
+    """Rolls out ``policy`` on the evaluation episodes of ``task`` and writes an MCAP file."""
+
+def plan_demos_batch(
+    states: _ArrayLike,
+    offsets: npt.NDArray[np.int64],
+    reached: npt.NDArray[np.bool_] | None = None,
+    d: float = 0.15,
+    strategy: str = "final",
+    check_edges: bool = False,
+    edge_resolution: float = 0.02,
+    success_radius: float = 0.05,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Plans SILP demonstrations (paper Alg. 1) for a batch of episodes in one call."""
 
 @final
 class Robot:

@@ -1,1 +1,10 @@
-//! Tests.
+//! Integration tests of silp-graph: one binary, one module per concept.
+// Tests unwrap: a panic is the failure report.
+#![allow(clippy::unwrap_used)]
+mod astar;
+mod hindsight;
+mod planner;
+mod prm;
+mod relabel;
+mod roadmap;
+mod support;

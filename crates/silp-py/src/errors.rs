@@ -3,6 +3,7 @@
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use silp_env::EnvError;
+use silp_graph::GraphError;
 use silp_kin::KinError;
 
 /// Builds an instance of `silp.errors.<name>` carrying `msg`.
@@ -52,4 +53,23 @@ pub fn env_err(e: EnvError) -> PyErr {
 /// A `ShapeError` for an array argument.
 pub fn shape_err(what: &str, want: &str, got: &[usize]) -> PyErr {
     silp_err("ShapeError", format!("{what} must have shape {want}, got {got:?}"))
+}
+
+/// The exception class for a planner error.
+pub fn graph_err(e: GraphError) -> PyErr {
+    let name = match e {
+        GraphError::Env(inner) => return env_err(inner),
+        GraphError::Kin(inner) => return kin_err(inner),
+        GraphError::UnknownStrategy { .. } => "UnknownNameError",
+        GraphError::NonFiniteState { .. } => "NonFiniteError",
+        GraphError::WrongLength { .. } | GraphError::InvalidOffsets { .. } => "ShapeError",
+        GraphError::InvalidDistance { .. } | GraphError::InvalidConfig { .. } => "InvalidConfigError",
+        GraphError::JointOutOfLimits { .. } => "JointLimitError",
+        GraphError::EmptyEpisode { .. }
+        | GraphError::GoalIndexOutOfRange { .. }
+        | GraphError::InconsistentEe { .. }
+        | GraphError::EpisodeMismatch { .. } => "InvalidInputError",
+        _ => "SilpError",
+    };
+    silp_err(name, e.to_string())
 }

@@ -7,7 +7,9 @@
 mod arrays;
 mod env;
 mod errors;
+mod graph;
 mod kin;
+mod mcap;
 mod vec_env;
 
 use pyo3::prelude::*;
@@ -23,6 +25,8 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ACTION_SCALE", silp_kin::ACTION_SCALE)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(split_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(mcap::record_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(graph::plan_demos_batch, m)?)?;
     Ok(())
 }
 

@@ -1,0 +1,110 @@
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use silp_env::{distance, Aabb, ArmCollision, EnvConfig, Episode, TaskId, TaskSampler, WORKSPACE};
+use silp_graph::{prm_actions, GraphError, PrmConfig, PrmOutcome, PrmPlanner};
+use silp_kin::RobotModel;
+
+fn task2_episodes(n: usize, seed: u64) -> (ArmCollision, Vec<Episode>) {
+    let arm = EnvConfig::default().build_arm().unwrap();
+    let mut s = TaskSampler::new(TaskId::Task2, 0.05);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let eps = (0..n).map(|_| s.sample(&mut rng, &arm).unwrap()).collect();
+    (arm, eps)
+}
+
+/// Every configuration of the segment `a -> b` at `step` rad is valid.
+fn dense_free(arm: &ArmCollision, obstacle: &Aabb, a: &[f64; 3], b: &[f64; 3], step: f64) -> bool {
+    let m = (0..3).map(|k| (b[k] - a[k]).abs()).fold(0.0, f64::max);
+    let n = (m / step).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let t = k as f64 / n as f64;
+        let q: [f64; 3] = std::array::from_fn(|j| a[j] + t * (b[j] - a[j]));
+        WORKSPACE.contains(&arm.robot().tcp_position(&q)) && !arm.check(&q, obstacle).is_collision()
+    })
+}
+
+#[test]
+fn prm_paths_are_collision_free_and_found_on_most_task2_episodes() {
+    let (arm, eps) = task2_episodes(30, 1);
+    let robot: &RobotModel = arm.robot();
+    let cfg = PrmConfig { samples: 600, ..PrmConfig::default() };
+    let mut found = 0;
+    for (e, ep) in eps.iter().enumerate() {
+        let prm = PrmPlanner::build(&arm, ep.obstacle, &PrmConfig { seed: e as u64, ..cfg.clone() }).unwrap();
+        let st = prm.stats();
+        assert_eq!(st.samples, 600);
+        assert!(st.nodes > 0 && st.edges <= st.candidate_edges);
+        for q in prm.nodes() {
+            assert!(prm.checker().config_free(q, &ep.obstacle));
+        }
+        let res = prm.query(&ep.start_joints, &ep.goal).unwrap();
+        let Some(path) = res.path() else {
+            continue;
+        };
+        found += 1;
+        let w = &path.waypoints;
+        assert_eq!(w[0], ep.start_joints);
+        assert!(distance(&robot.tcp_position(&w[w.len() - 1]), &ep.goal) < 1e-9, "ends at the goal");
+        let mut cost = 0.0;
+        for s in w.windows(2) {
+            assert!(dense_free(&arm, &ep.obstacle, &s[0], &s[1], 0.005), "episode {e}: segment collides");
+            cost += distance(&s[0], &s[1]);
+        }
+        assert!((cost - path.cost).abs() < 1e-9);
+        // The scripted expert: actions in the box that visit every waypoint, through valid
+        // configurations only.
+        let actions = prm_actions(w);
+        let mut q = w[0];
+        let mut next = 1;
+        for a in &actions {
+            assert!(a.iter().all(|v| (-1.0..=1.0).contains(v)));
+            q = robot.step_joints(&q, a);
+            assert!(prm.checker().config_free(&q, &ep.obstacle), "episode {e}: the expert collides");
+            if next < w.len() && distance(&q, &w[next]) < 1e-9 {
+                next += 1;
+            }
+        }
+        assert_eq!(next, w.len(), "episode {e}: every waypoint visited");
+    }
+    // With the pan limited to [−π/2, π] every valid configuration is in one connected set
+    // (docs/DESIGN.md), so the PRM should solve nearly every episode.
+    assert!(found * 10 >= eps.len() * 9, "PRM solved only {found} of {} Task 2 episodes", eps.len());
+}
+
+#[test]
+fn prm_actions_split_segments_evenly() {
+    let a = prm_actions(&[[0.0, 0.0, 0.0], [0.3, -0.1, 0.0], [0.3, -0.1, 0.0], [0.3, -0.1, 0.125]]);
+    assert_eq!(a.len(), 3 + 1);
+    for s in &a[..3] {
+        assert!((s[0] - 0.8).abs() < 1e-12 && (s[1] + 0.8 / 3.0).abs() < 1e-12 && s[2] == 0.0);
+    }
+    assert_eq!(a[3], [0.0, 0.0, 1.0]);
+    assert!(prm_actions(&[[0.0; 3]]).is_empty());
+}
+
+#[test]
+fn prm_query_outcomes_and_errors() {
+    let (arm, eps) = task2_episodes(1, 5);
+    let ep = eps[0];
+    let prm = PrmPlanner::build(&arm, ep.obstacle, &PrmConfig::default()).unwrap();
+    let far = prm.query(&ep.start_joints, &[3.0, 3.0, 3.0]).unwrap();
+    assert_eq!(far.outcome, PrmOutcome::GoalUnreachable);
+    // A start configuration inside the table.
+    let low = [0.0, -0.1, 0.1];
+    assert!(!prm.checker().config_free(&low, &ep.obstacle));
+    assert_eq!(prm.query(&low, &ep.goal).unwrap().outcome, PrmOutcome::StartInvalid);
+    assert!(matches!(prm.query(&[f64::NAN, 0.0, 0.0], &ep.goal), Err(GraphError::Kin(_))));
+    assert!(matches!(prm.query(&[0.0, 1.0, 0.0], &ep.goal), Err(GraphError::Kin(_))));
+    assert!(matches!(prm.query(&ep.start_joints, &[f64::NAN, 0.0, 0.0]), Err(GraphError::Kin(_))));
+    // An empty roadmap still connects start and goal directly when the segment is free.
+    let empty = PrmPlanner::build(&arm, ep.obstacle, &PrmConfig { samples: 0, ..PrmConfig::default() }).unwrap();
+    let q = empty.query(&ep.start_joints, &ep.goal).unwrap();
+    assert!(matches!(q.outcome, PrmOutcome::Found(_) | PrmOutcome::NoPath));
+    for (cfg, field) in [
+        (PrmConfig { k: 0, ..PrmConfig::default() }, "k"),
+        (PrmConfig { resolution: -1.0, ..PrmConfig::default() }, "resolution"),
+    ] {
+        let e = PrmPlanner::build(&arm, ep.obstacle, &cfg).unwrap_err();
+        assert!(matches!(e, GraphError::InvalidConfig { field: f, .. } if f == field), "{e}");
+    }
+}

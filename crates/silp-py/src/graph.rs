@@ -1,0 +1,106 @@
+//! Python view of `silp-graph`: SILP demonstration planning in batches.
+
+use std::sync::OnceLock;
+
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use silp_env::RewardConfig;
+use silp_graph::{DemoSource, HindsightStrategy, SilpPlanConfig, SilpPlanner};
+use silp_kin::{RobotModel, STATE_DIM};
+
+use crate::arrays::{as_f64, rows};
+use crate::errors::{graph_err, shape_err, silp_err};
+
+fn default_robot() -> &'static RobotModel {
+    static ROBOT: OnceLock<RobotModel> = OnceLock::new();
+    ROBOT.get_or_init(RobotModel::default)
+}
+
+fn source_name(s: DemoSource) -> &'static str {
+    match s {
+        DemoSource::Planned => "planned",
+        DemoSource::RawSegment => "raw_segment",
+        DemoSource::Empty => "empty",
+        #[allow(unreachable_patterns)]
+        _ => "other",
+    }
+}
+
+/// Plans SILP demonstrations (paper Alg. 1) for a batch of episodes in one call.
+///
+/// Args:
+///     states: (R, 15) float64 visited states of every episode back to back.
+///     offsets: (E + 1,) int64; episode e is rows offsets[e]:offsets[e+1].
+///     reached: optional (E,) bool, whether episode e reached its real goal; None tests
+///         the last state against success_radius.
+///     d: roadmap edge threshold on end-effector distance (m).
+///     strategy: hindsight goal when the real goal was missed: "final", "closest", "random".
+///     check_edges: collision-check proximity edges along joint-space segments (SILP+).
+///     edge_resolution: joint-space resolution of that check (rad).
+///     success_radius: goal tolerance of the relabelled rewards (m).
+///     seed: seed of the "random" strategy.
+///
+/// Returns:
+///     dict of arrays: obs (N, 15), act (N, 3), rew (N,), next_obs (N, 15), done (N,),
+///     episode (N,) uint32; and per episode: goal_index (E,), relabelled (E,), source (list
+///     of "planned" / "raw_segment" / "empty"), path_len (E,).
+///
+/// Raises:
+///     ShapeError, NonFiniteError, UnknownNameError, InvalidConfigError, InvalidInputError.
+#[pyfunction]
+#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=0.05, seed=0))]
+#[allow(clippy::too_many_arguments)]
+pub fn plan_demos_batch<'py>(
+    py: Python<'py>,
+    states: &Bound<'py, PyAny>,
+    offsets: PyReadonlyArray1<'py, i64>,
+    reached: Option<PyReadonlyArray1<'py, bool>>,
+    d: f64,
+    strategy: &str,
+    check_edges: bool,
+    edge_resolution: f64,
+    success_radius: f64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let strategy: HindsightStrategy = strategy.parse().map_err(graph_err)?;
+    let s = as_f64(states, "states")?;
+    let (_, batched, flat) = rows(&s, "states", STATE_DIM)?;
+    if !batched {
+        return Err(shape_err("states", "(R, 15)", s.shape()));
+    }
+    let off: Vec<usize> = offsets
+        .as_slice()
+        .map_err(|e| silp_err("ShapeError", format!("offsets: {e}")))?
+        .iter()
+        .map(|&o| usize::try_from(o).map_err(|_| silp_err("ShapeError", format!("offsets must be >= 0, got {o}"))))
+        .collect::<PyResult<_>>()?;
+    let reached_v: Option<Vec<bool>> = match &reached {
+        Some(r) => Some(r.as_slice().map_err(|e| silp_err("ShapeError", format!("reached: {e}")))?.to_vec()),
+        None => None,
+    };
+    let cfg = SilpPlanConfig {
+        d,
+        strategy,
+        check_edges,
+        edge_resolution,
+        reward: RewardConfig { success_radius, ..RewardConfig::default() },
+        seed,
+        ..SilpPlanConfig::default()
+    };
+    let planner = SilpPlanner::new(default_robot(), cfg).map_err(graph_err)?;
+    let (batch, plans) = py.detach(|| planner.plan_batch(flat, &off, reached_v.as_deref())).map_err(graph_err)?;
+    let n = batch.len();
+    let out = PyDict::new(py);
+    out.set_item("obs", PyArray1::from_vec(py, batch.obs).reshape([n, STATE_DIM])?)?;
+    out.set_item("act", PyArray1::from_vec(py, batch.actions).reshape([n, 3])?)?;
+    out.set_item("rew", PyArray1::from_vec(py, batch.rewards))?;
+    out.set_item("next_obs", PyArray1::from_vec(py, batch.next_obs).reshape([n, STATE_DIM])?)?;
+    out.set_item("done", PyArray1::from_vec(py, batch.dones))?;
+    out.set_item("episode", PyArray1::from_vec(py, batch.episode))?;
+    out.set_item("goal_index", PyArray1::from_vec(py, plans.iter().map(|p| p.goal_index as i64).collect()))?;
+    out.set_item("relabelled", PyArray1::from_vec(py, plans.iter().map(|p| p.relabelled).collect()))?;
+    out.set_item("path_len", PyArray1::from_vec(py, plans.iter().map(|p| p.path.len() as i64).collect()))?;
+    out.set_item("source", plans.iter().map(|p| source_name(p.source)).collect::<Vec<_>>())?;
+    Ok(out)
+}

@@ -1,0 +1,74 @@
+//! Recording a Python policy's rollouts to MCAP with the Rust writer (`silp_env::mcap_log`).
+
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use silp_env::mcap_log::McapRolloutWriter;
+use silp_env::{split_seed, ReachEnv};
+
+use crate::arrays::as_f64;
+use crate::env::make_config;
+use crate::errors::{env_err, silp_err};
+
+/// Rolls out `policy` on `episodes` episodes and writes them to an MCAP file that
+/// Foxglove opens (scene, arm, end-effector, joint states, per-step rewards).
+///
+/// Episode i is the one env i of `VecEnv(task, num_envs=episodes, seed=seed)` gets after
+/// `reset(seed)`, so the recording shows the evaluation set of the trainer.
+///
+/// Args:
+///     path: output file.
+///     policy: callable mapping a (1, 15) float64 state array to a (1, 3) or (3,) action.
+///     task, episodes, seed, max_steps, success_radius: as for `VecEnv`.
+///
+/// Returns:
+///     dict with episodes, steps, successes, collisions.
+///
+/// Raises:
+///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
+#[pyfunction]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05))]
+#[allow(clippy::too_many_arguments)]
+pub fn record_mcap<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    policy: &Bound<'py, PyAny>,
+    task: Option<&Bound<'py, PyAny>>,
+    episodes: usize,
+    seed: u64,
+    max_steps: u32,
+    success_radius: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !policy.is_callable() {
+        return Err(silp_err("InvalidInputError", "policy must be callable: state (1, 15) -> action (1, 3)".into()));
+    }
+    let two = 2i64.into_pyobject(py)?.into_any();
+    let cfg = make_config(task.unwrap_or(&two), max_steps, success_radius, "clip", None, None, 100)?;
+    let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
+    for i in 0..episodes {
+        let s = split_seed(seed, i as u64);
+        let mut env = ReachEnv::new(cfg.clone(), s).map_err(env_err)?;
+        env.reset(Some(s)).map_err(env_err)?;
+        log.begin_episode(&env).map_err(env_err)?;
+        while !env.is_done() {
+            let obs = PyArray1::from_slice(py, &env.observation()).reshape([1, silp_kin::STATE_DIM])?;
+            let out = policy.call1((obs,))?;
+            let a = as_f64(&out, "policy action")?;
+            if a.len() != 3 {
+                return Err(silp_err("ShapeError", format!("policy returned an action of shape {:?}; expected (1, 3) or (3,)", a.shape())));
+            }
+            let s = a.as_slice().map_err(|e| silp_err("ShapeError", e.to_string()))?;
+            let (act, clipped) = env.check_action(s, i).map_err(env_err)?;
+            let info = env.step_checked(&act, clipped).map_err(env_err)?;
+            log.log_step(&env, &act, &info).map_err(env_err)?;
+        }
+    }
+    let stats = log.finish().map_err(env_err)?;
+    let d = PyDict::new(py);
+    d.set_item("episodes", stats.episodes)?;
+    d.set_item("steps", stats.steps)?;
+    d.set_item("successes", stats.successes)?;
+    d.set_item("collisions", stats.collisions)?;
+    d.set_item("path", path)?;
+    Ok(d)
+}

@@ -1,0 +1,5 @@
+"""``python -m trainer`` = ``silp-train``."""
+
+from trainer.cli import _train
+
+_train()

@@ -1,0 +1,176 @@
+"""SAC and DDPG updates, with the Q-filtered behaviour-cloning loss of SILP (paper Eq. 3-4,
+after Nair et al. 2018).
+
+Actor loss with demonstrations (methods silp and bc's fine-tuning):
+``lambda1 * sum_i J_i + lambda2 * sum_{demo rows} Qf_i * ||pi(s_i) - a_i||^2``, where
+``J_i = -Q(s_i, pi(s_i))`` (DDPG) or ``alpha * log pi(a~|s_i) - min Q(s_i, a~)`` (SAC),
+``Qf_i = 1[Q(s_i, a_i) > Q(s_i, pi(s_i))]`` and, for SAC, ``pi(s)`` in the BC and filter terms
+is the deterministic action ``tanh(mu(s))``. lambda1 = 0.004 ~ 1/256 and lambda2 = 0.03125 =
+1/32 make the sums act like means (DESIGN.md). Without demonstrations the actor loss is the
+usual mean of ``J_i``.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import NamedTuple
+
+import numpy as np
+import torch
+from torch import nn
+
+from trainer.config import TrainConfig
+from trainer.networks import Actor, Critic
+from trainer.replay import ACT, OBS, Batch
+
+
+class TensorBatch(NamedTuple):
+    obs: torch.Tensor
+    act: torch.Tensor
+    rew: torch.Tensor
+    next_obs: torch.Tensor
+    done: torch.Tensor
+
+
+def to_tensors(b: Batch, device: torch.device) -> TensorBatch:
+    return TensorBatch(*(torch.as_tensor(x, dtype=torch.float32, device=device) for x in b))
+
+
+def bc_loss(pi_demo: torch.Tensor, a_demo: torch.Tensor, q_filter: torch.Tensor) -> torch.Tensor:
+    """Sum over demo rows of ``Qf * ||pi(s) - a||^2`` (paper Eq. 2 under the filter of Eq. 4)."""
+    return (q_filter * ((pi_demo - a_demo) ** 2).sum(-1)).sum()
+
+
+def polyak(target: nn.Module, source: nn.Module, tau: float) -> None:
+    with torch.no_grad():
+        for t, s in zip(target.parameters(), source.parameters()):
+            t.mul_(1 - tau).add_(s, alpha=tau)
+
+
+class Agent:
+    """Networks, optimisers and the update of one algorithm (``cfg.algo``)."""
+
+    def __init__(self, cfg: TrainConfig, device: torch.device) -> None:
+        self.cfg, self.device = cfg, device
+        self.sac = cfg.algo == "sac"
+        self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac).to(device)
+        self.critics = nn.ModuleList([Critic(OBS, ACT, cfg.hidden) for _ in range(2 if self.sac else 1)]).to(device)
+        self.critics_target = copy.deepcopy(self.critics)
+        self.actor_target = None if self.sac else copy.deepcopy(self.actor)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.critic_lr)
+        self.log_alpha = torch.zeros(1, device=device, requires_grad=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
+        self.target_entropy = -float(ACT)
+
+    # ---- acting -------------------------------------------------------------------------
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, explore: bool, rng: np.random.Generator) -> np.ndarray:
+        o = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+        if not explore:
+            return self.actor(o).cpu().numpy().astype(np.float64)
+        if self.sac:
+            a = self.actor.sample(o)[0].cpu().numpy().astype(np.float64)
+            return a
+        a = self.actor(o).cpu().numpy().astype(np.float64)
+        a = np.clip(a + rng.normal(0.0, self.cfg.ddpg_noise, a.shape), -1.0, 1.0)
+        rand = rng.random(len(a)) < self.cfg.ddpg_epsilon
+        a[rand] = rng.uniform(-1.0, 1.0, (int(rand.sum()), ACT))
+        return a
+
+    # ---- learning -----------------------------------------------------------------------
+    def q_min(self, critics: nn.ModuleList, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        qs = [c(obs, act) for c in critics]
+        return torch.min(qs[0], qs[1]) if len(qs) == 2 else qs[0]
+
+    def update(self, batch: Batch, n_demo: int = 0) -> dict[str, float]:
+        """One gradient step on ``batch``; its last ``n_demo`` rows are demonstrations."""
+        b = to_tensors(batch, self.device)
+        cfg = self.cfg
+        alpha = self.log_alpha.exp().detach()
+        with torch.no_grad():
+            if self.sac:
+                a2, logp2, _ = self.actor.sample(b.next_obs)
+                q_next = self.q_min(self.critics_target, b.next_obs, a2) - alpha * logp2
+            else:
+                assert self.actor_target is not None
+                q_next = self.critics_target[0](b.next_obs, self.actor_target(b.next_obs))
+            y = b.rew + cfg.gamma * (1.0 - b.done) * q_next
+        critic_loss = sum(((c(b.obs, b.act) - y) ** 2).mean() for c in self.critics)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        metrics = {"losses/critic": critic_loss.detach().item()}
+        for p in self.critics.parameters():
+            p.requires_grad_(False)
+        if self.sac:
+            a, logp, a_det = self.actor.sample(b.obs)
+            j = alpha * logp - self.q_min(self.critics, b.obs, a)
+        else:
+            a_det = self.actor(b.obs)
+            j = -self.critics[0](b.obs, a_det)
+        if n_demo > 0:
+            obs_d, act_d, pi_d = b.obs[-n_demo:], b.act[-n_demo:], a_det[-n_demo:]
+            with torch.no_grad():
+                q_filter = (self.q_min(self.critics, obs_d, act_d) > self.q_min(self.critics, obs_d, pi_d)).float()
+            bc = bc_loss(pi_d, act_d, q_filter)
+            actor_loss = cfg.lambda1 * j.sum() + cfg.lambda2 * bc
+            metrics["losses/bc"] = bc.detach().item()
+            metrics["charts/q_filter_rate"] = q_filter.mean().item()
+        else:
+            actor_loss = j.mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_opt.step()
+        for p in self.critics.parameters():
+            p.requires_grad_(True)
+        metrics["losses/actor"] = actor_loss.detach().item()
+
+        if self.sac:
+            alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+            self.alpha_opt.zero_grad(set_to_none=True)
+            alpha_loss.backward()
+            self.alpha_opt.step()
+            metrics["losses/alpha"] = alpha_loss.detach().item()
+            metrics["charts/alpha"] = alpha.detach().item()
+        polyak(self.critics_target, self.critics, cfg.tau)
+        if self.actor_target is not None:
+            polyak(self.actor_target, self.actor, cfg.tau)
+        return metrics
+
+    def bc_update(self, demo: Batch) -> dict[str, float]:
+        """Pure behaviour cloning (method bc): mean squared error to the demo actions."""
+        b = to_tensors(demo, self.device)
+        loss = ((self.actor(b.obs) - b.act) ** 2).sum(-1).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.actor_opt.step()
+        return {"losses/bc": loss.detach().item()}
+
+    # ---- state --------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        d = {
+            "actor": self.actor.state_dict(),
+            "critics": self.critics.state_dict(),
+            "critics_target": self.critics_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "log_alpha": self.log_alpha.detach().clone(),
+            "alpha_opt": self.alpha_opt.state_dict(),
+        }
+        if self.actor_target is not None:
+            d["actor_target"] = self.actor_target.state_dict()
+        return d
+
+    def load_state_dict(self, d: dict) -> None:
+        self.actor.load_state_dict(d["actor"])
+        self.critics.load_state_dict(d["critics"])
+        self.critics_target.load_state_dict(d["critics_target"])
+        self.actor_opt.load_state_dict(d["actor_opt"])
+        self.critic_opt.load_state_dict(d["critic_opt"])
+        with torch.no_grad():
+            self.log_alpha.copy_(d["log_alpha"])
+        self.alpha_opt.load_state_dict(d["alpha_opt"])
+        if self.actor_target is not None:
+            self.actor_target.load_state_dict(d["actor_target"])

@@ -1,0 +1,90 @@
+"""Atomic checkpoints (torch.save to a temp file, then os.replace) loaded with
+``weights_only=True``, and the safetensors export of the actor."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import save_file
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint is missing, corrupt, or from another configuration."""
+
+
+def to_torch(tree):
+    """numpy arrays -> tensors (weights_only loading accepts tensors, not ndarrays)."""
+    if isinstance(tree, np.ndarray):
+        return torch.from_numpy(tree if tree.flags.c_contiguous else tree.copy())  # keeps 0-d arrays 0-d
+    if isinstance(tree, dict):
+        return {k: to_torch(v) for k, v in tree.items()}
+    if isinstance(tree, (list, tuple)):
+        return type(tree)(to_torch(v) for v in tree)
+    return tree
+
+
+def to_numpy(tree):
+    if isinstance(tree, torch.Tensor):
+        return tree.numpy()
+    if isinstance(tree, dict):
+        return {k: to_numpy(v) for k, v in tree.items()}
+    return tree
+
+
+def save_atomic(obj: dict, path: Path) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def load(path: Path, identity: dict) -> dict:
+    """Loads a checkpoint, checking it belongs to a run with the same ``identity``."""
+    if not path.exists():
+        raise CheckpointError(f"no checkpoint at {path}")
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # torch raises several types on corrupt files
+        raise CheckpointError(f"cannot read checkpoint {path}: {e}") from e
+    theirs = json.loads(ckpt.get("identity", "{}"))
+    if theirs != identity:
+        diff = sorted(k for k in set(theirs) | set(identity) if theirs.get(k) != identity.get(k))
+        raise CheckpointError(f"checkpoint {path} was written by a different configuration (differs in: {', '.join(diff)})")
+    return ckpt
+
+
+def export_actor(actor: torch.nn.Module, path: Path, meta: dict) -> None:
+    """Writes the actor's weights as safetensors with the architecture in the metadata."""
+    tensors = {k: v.detach().cpu().contiguous() for k, v in actor.state_dict().items()}
+    tmp = path.with_suffix(".tmp")
+    save_file(tensors, str(tmp), metadata={k: json.dumps(v) for k, v in meta.items()})
+    os.replace(tmp, path)
+
+
+def load_actor(path: str | Path) -> torch.nn.Module:
+    """Loads an exported actor (``actor.safetensors``); errors name the file and tensor."""
+    from safetensors import safe_open
+
+    from trainer.networks import Actor
+
+    path = Path(path)
+    if not path.exists():
+        raise CheckpointError(f"no actor file at {path}")
+    try:
+        with safe_open(str(path), "pt") as f:
+            meta = {k: json.loads(v) for k, v in (f.metadata() or {}).items()}
+            tensors = {k: f.get_tensor(k) for k in f.keys()}
+    except Exception as e:
+        raise CheckpointError(f"cannot read actor {path}: {e}") from e
+    for key in ("hidden", "algo"):
+        if key not in meta:
+            raise CheckpointError(f"actor {path} has no '{key}' in its metadata (not written by silp-train)")
+    actor = Actor(meta.get("obs_dim", 15), meta.get("act_dim", 3), tuple(meta["hidden"]), stochastic=meta["algo"] == "sac")
+    try:
+        actor.load_state_dict(tensors)
+    except RuntimeError as e:
+        raise CheckpointError(f"actor {path} does not match its declared architecture: {e}") from e
+    return actor.eval()

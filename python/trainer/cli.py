@@ -1,0 +1,84 @@
+"""Command-line entry points: ``silp-train`` and ``silp-eval``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import tyro
+
+from trainer.config import ConfigError, TrainConfig
+
+
+def train_main(argv: list[str] | None = None) -> int:
+    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``"""
+    cfg = tyro.cli(TrainConfig, args=argv, description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task.")
+    from trainer.checkpoint import CheckpointError
+    from trainer.train import NanLossError, Trainer
+
+    try:
+        last = Trainer(cfg).run()
+    except (ConfigError, CheckpointError, NanLossError) as e:
+        print(f"silp-train: {e}", file=sys.stderr)
+        return 2
+    d = cfg.run_dir
+    print(json.dumps({k: last.get(k) for k in ("epoch", "env_steps", "updates", "wall_s", "eval/success_rate")}))
+    print(f"run folder: {d}  (metrics.csv, curves.png, actor.safetensors, checkpoint.pt{', policy.mcap' if cfg.mcap_episodes else ''})")
+    return 0
+
+
+@dataclass
+class EvalConfig:
+    """Evaluate an exported actor on the fixed evaluation set of a task."""
+
+    policy: Path
+    """The actor .safetensors written by silp-train."""
+    task: int = 2
+    """Paper task: 1, 2 or 3."""
+    episodes: int = 100
+    """Episodes in the evaluation set."""
+    seed: int = 12345
+    """Evaluation-set seed (silp-train's default eval_seed)."""
+    max_steps: int = 100
+    """Episode limit T."""
+    success_radius: float = 0.05
+    """Goal tolerance (m)."""
+    mcap: Path | None = None
+    """Also write the first 10 evaluation episodes to this MCAP file."""
+
+
+def eval_main(argv: list[str] | None = None) -> int:
+    cfg = tyro.cli(EvalConfig, args=argv)
+    from trainer.checkpoint import CheckpointError, load_actor
+    from trainer.evaluate import Evaluator
+
+    try:
+        actor = load_actor(cfg.policy)
+    except CheckpointError as e:
+        print(f"silp-eval: {e}", file=sys.stderr)
+        return 2
+
+    def pol(obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
+
+    res = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius)(pol)
+    print(json.dumps(res))
+    if cfg.mcap is not None:
+        import silp
+
+        silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=min(10, cfg.episodes), seed=cfg.seed, max_steps=cfg.max_steps)
+        print(f"wrote {cfg.mcap}")
+    return 0
+
+
+def _train() -> None:
+    sys.exit(train_main())
+
+
+def _eval() -> None:
+    sys.exit(eval_main())

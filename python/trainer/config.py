@@ -1,0 +1,161 @@
+"""The one training configuration. Defaults follow the paper (Luo et al., ICRA 2021) and,
+where it defers, Luo et al., IJCNN 2020 (Table I); see docs/DESIGN.md."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+ALGOS = ("sac", "ddpg")
+METHODS = ("baseline", "her", "silp", "bc")
+HINDSIGHT = ("final", "closest", "random")
+
+
+class ConfigError(ValueError):
+    """A configuration value is invalid (the message lists valid values)."""
+
+
+@dataclass
+class TrainConfig:
+    """Everything a run depends on; written to ``config.json`` in the run folder at start."""
+
+    task: int = 2
+    """Paper task: 1, 2 or 3."""
+    algo: str = "sac"
+    """Off-policy algorithm: sac or ddpg."""
+    method: str = "silp"
+    """baseline (dense reward), her (hindsight relabelling), silp (planned demos + BC loss), bc (behaviour cloning)."""
+    seed: int = 0
+    """Seeds torch, numpy and the environments."""
+    epochs: int = 1000
+    """Training epochs (paper: 1K)."""
+    episodes_per_epoch: int = 10
+    """Episodes collected per epoch (IJCNN 2020: 10)."""
+    updates_per_epoch: int = 64
+    """Gradient updates per epoch (IJCNN 2020: 64)."""
+    max_steps: int = 100
+    """Episode limit T."""
+    success_radius: float = 0.05
+    """Goal tolerance err in metres (SILP+, RAS 2023)."""
+    batch_size: int = 256
+    """Transitions per update (paper: 256)."""
+    demo_batch: int = 32
+    """N_D: demos per update for silp/bc (paper: 32; N_pi = batch_size - demo_batch = 224)."""
+    lambda1: float = 0.004
+    """Weight of the policy objective J (paper: 0.004)."""
+    lambda2: float = 0.03125
+    """Weight of the Q-filtered BC loss (paper: 0.03125)."""
+    gamma: float = 0.98
+    """Discount (IJCNN 2020)."""
+    tau: float = 0.01
+    """Target network Polyak rate (IJCNN 2020)."""
+    actor_lr: float = 1e-4
+    """Actor learning rate (IJCNN 2020)."""
+    critic_lr: float = 1e-3
+    """Critic learning rate (IJCNN 2020)."""
+    alpha_lr: float = 1e-3
+    """SAC entropy-temperature learning rate (auto-tuned, target entropy -3)."""
+    hidden: tuple[int, ...] = (512, 256, 64)
+    """Hidden layer sizes of actor and critics (IJCNN 2020)."""
+    random_epochs: int = 50
+    """m: epochs of uniformly random valid actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
+    ddpg_noise: float = 0.1
+    """DDPG Gaussian action noise sigma (IJCNN 2020)."""
+    ddpg_epsilon: float = 0.1
+    """DDPG probability of a uniformly random action per step (IJCNN 2020 uses epsilon-random actions; value ours)."""
+    buffer_size: int = 1_000_000
+    """Replay capacity (transitions); the paper's 1K x 10 x 100 fits in 1M."""
+    demo_buffer_size: int = 200_000
+    """Demo replay capacity."""
+    her_k: int = 4
+    """HER: imagined goals per state (future strategy; paper: 4)."""
+    silp_d: float = 0.15
+    """SILP roadmap edge threshold on end-effector distance, metres (SILP+: 0.15)."""
+    silp_strategy: str = "final"
+    """SILP hindsight goal when the real goal was missed: final, closest or random."""
+    silp_check_edges: bool = False
+    """SILP+: collision-check roadmap edges along a joint-space interpolation."""
+    bc_demos: int = 10_000
+    """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
+    bc_policies: tuple[str, ...] = ()
+    """BC: actor .safetensors files to collect demonstrations from (equal share each)."""
+    eval_every: int = 20
+    """Evaluate every this many epochs (paper logs every 20)."""
+    eval_episodes: int = 100
+    """Episodes in the fixed, seeded evaluation set."""
+    eval_seed: int = 12345
+    """Seed of the evaluation set (shared by every method)."""
+    checkpoint_every: int = 50
+    """Write a checkpoint every this many epochs (and at the end)."""
+    out: Path = Path("runs")
+    """Parent folder of run folders."""
+    run_name: str = ""
+    """Run folder name; default task{T}_{algo}_{method}_s{seed}."""
+    device: str = "cpu"
+    """torch device: cpu, or cuda when available."""
+    threads: int = 1
+    """torch CPU threads (1 is fastest per run; run seeds in parallel)."""
+    resume: bool = False
+    """Continue from the run folder's last checkpoint."""
+    progress: bool = True
+    """Show a progress bar."""
+    mcap_episodes: int = 0
+    """After training, roll out this many evaluation episodes of the policy into policy.mcap."""
+
+    def __post_init__(self) -> None:
+        self.out = Path(self.out)
+        self.hidden = tuple(int(h) for h in self.hidden)
+        self.bc_policies = tuple(str(p) for p in self.bc_policies)
+
+    @property
+    def name(self) -> str:
+        return self.run_name or f"task{self.task}_{self.algo}_{self.method}_s{self.seed}"
+
+    @property
+    def run_dir(self) -> Path:
+        return self.out / self.name
+
+    def validate(self) -> None:
+        """Raises ConfigError naming the field and the valid values."""
+        if self.algo not in ALGOS:
+            raise ConfigError(f"unknown algo {self.algo!r}; valid: {', '.join(ALGOS)}")
+        if self.method not in METHODS:
+            raise ConfigError(f"unknown method {self.method!r}; valid: {', '.join(METHODS)}")
+        if self.task not in (1, 2, 3):
+            raise ConfigError(f"unknown task {self.task!r}; valid: 1, 2, 3")
+        if self.silp_strategy not in HINDSIGHT:
+            raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
+        for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
+            if getattr(self, f) < 1:
+                raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")
+        if self.updates_per_epoch < 0 or self.random_epochs < 0:
+            raise ConfigError("updates_per_epoch and random_epochs must be >= 0")
+        if self.method in ("silp", "bc") and not 0 < self.demo_batch < self.batch_size:
+            raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.demo_batch}")
+        if self.method == "bc" and not self.bc_policies:
+            raise ConfigError("method bc needs --bc-policies (actor .safetensors files of trained runs)")
+        if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
+            raise ConfigError("gamma must be in (0, 1) and tau in (0, 1]")
+
+    def to_json(self) -> str:
+        d = dataclasses.asdict(self)
+        d["out"] = str(self.out)
+        return json.dumps(d, indent=2, sort_keys=True)
+
+    @staticmethod
+    def from_json(text: str) -> "TrainConfig":
+        d = json.loads(text)
+        d["hidden"] = tuple(d["hidden"])
+        d["bc_policies"] = tuple(d.get("bc_policies", ()))
+        known = {f.name for f in dataclasses.fields(TrainConfig)}
+        return TrainConfig(**{k: v for k, v in d.items() if k in known})
+
+    def identity(self) -> dict:
+        """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
+        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every"}
+        d = json.loads(self.to_json())
+        return {k: v for k, v in d.items() if k not in skip}
+
+

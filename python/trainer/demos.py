@@ -1,0 +1,55 @@
+"""Demonstrations: planned by SILP from each episode (Rust batch API), or collected from
+trained policies for the BC baseline."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import silp
+from trainer.checkpoint import load_actor
+from trainer.config import TrainConfig
+from trainer.rollout import Episodes, run_episodes
+
+import torch
+
+
+def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarray, ...]:
+    """Plans one demo per episode on its visited states (paper Alg. 1) in one native call.
+
+    Returns (obs, act, rew, next_obs, done) rows of all demos, in episode order.
+    """
+    states = [e.visited_states(i) for i in range(len(e.length))]
+    offsets = np.cumsum([0] + [len(s) for s in states]).astype(np.int64)
+    out = silp.plan_demos_batch(
+        np.ascontiguousarray(np.concatenate(states)), offsets, reached=np.ascontiguousarray(e.success),
+        d=cfg.silp_d, strategy=cfg.silp_strategy,
+        check_edges=cfg.silp_check_edges, success_radius=cfg.success_radius, seed=seed,
+    )
+    return out["obs"], out["act"], out["rew"], out["next_obs"], out["done"].astype(np.float64)
+
+
+def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
+    """The paper's BC data: ``cfg.bc_demos`` transitions from successful episodes of the
+    given trained policies, an equal share from each (deterministic actions)."""
+    share = int(np.ceil(cfg.bc_demos / len(cfg.bc_policies)))
+    parts: list[tuple[np.ndarray, ...]] = []
+    venv = silp.VecEnv(task=cfg.task, num_envs=50, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
+    for k, path in enumerate(cfg.bc_policies):
+        actor = load_actor(path)
+        got, rounds = 0, 0
+        while got < share:
+            rounds += 1
+            if rounds > 1000:
+                raise RuntimeError(f"policy {path} produced only {got} of {share} demo transitions in 1000 rounds of 50 episodes")
+
+            def pol(obs: np.ndarray) -> np.ndarray:
+                with torch.no_grad():
+                    return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
+
+            e = run_episodes(venv, silp.split_seed(cfg.seed + 7919 * k, rounds), pol)
+            for i in np.flatnonzero(e.success):
+                ep = e.episode(i)[:5]
+                parts.append(ep)
+                got += len(ep[0])
+    cat = [np.concatenate([p[j] for p in parts])[: cfg.bc_demos] for j in range(5)]
+    return tuple(cat)

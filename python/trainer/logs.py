@@ -1,0 +1,62 @@
+"""Run outputs: metrics CSV, TensorBoard scalars, the learning-curve PNG."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+COLUMNS = [
+    "epoch", "env_steps", "updates", "wall_s", "updates_per_s", "planner_s", "demos",
+    "eval/success_rate", "eval/collision_rate", "eval/collisions_per_episode", "eval/episode_length",
+    "train/success_rate", "losses/critic", "losses/actor", "losses/bc", "charts/q_filter_rate", "charts/alpha",
+]
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w", newline="") as f:
+        w = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    tmp.replace(path)
+
+
+def plot_curves(rows: list[dict], path: Path, title: str) -> None:
+    """Success rate and accumulated environment steps over epochs (the paper's Fig. 4 layout)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep = [r["epoch"] for r in rows]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
+    a.plot(ep, [100 * r["eval/success_rate"] for r in rows], color="tab:red")
+    a.set(xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100), title=title)
+    a.grid(alpha=0.3)
+    b.plot(ep, [r["env_steps"] for r in rows], color="tab:blue")
+    b.set(xlabel="epoch", ylabel="accumulated environment steps")
+    b.grid(alpha=0.3)
+    fig.tight_layout()
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+class TensorBoard:
+    """Scalars to TensorBoard when the package is present; silently absent otherwise is
+    not allowed: the import error is raised at construction."""
+
+    def __init__(self, logdir: Path) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.w = SummaryWriter(str(logdir))
+
+    def log(self, row: dict, step: int) -> None:
+        for k, v in row.items():
+            if isinstance(v, (int, float)) and k != "epoch":
+                self.w.add_scalar(k, v, step)
+        self.w.flush()
+
+    def close(self) -> None:
+        self.w.close()

@@ -1,0 +1,228 @@
+"""The training loop: collect an epoch of episodes, plan demos (silp), update, evaluate,
+log, checkpoint. One epoch = ``episodes_per_epoch`` episodes then ``updates_per_epoch``
+gradient updates (Luo et al., IJCNN 2020). Each epoch's episodes are drawn with the seed
+``split_seed(seed, epoch)``, so a run resumed from a checkpoint at an epoch boundary
+continues exactly as the unbroken run would."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import silp
+from trainer import checkpoint as ckpt_io
+from trainer.agent import Agent
+from trainer.checkpoint import CheckpointError
+from trainer.config import TrainConfig
+from trainer.demos import collect_policy_demos, plan_silp_demos
+from trainer.evaluate import Evaluator
+from trainer.logs import TensorBoard, plot_curves, write_csv
+from trainer.replay import Batch, ReplayBuffer
+
+
+class NanLossError(RuntimeError):
+    """A loss became NaN or infinite; the message names the update and the last good checkpoint."""
+
+
+def _rng_state(rng: np.random.Generator) -> str:
+    import json
+
+    return json.dumps(rng.bit_generator.state)
+
+
+def _set_rng_state(rng: np.random.Generator, s: str) -> None:
+    import json
+
+    rng.bit_generator.state = json.loads(s)
+
+
+class Trainer:
+    """Holds one run's state; ``run()`` trains to ``cfg.epochs`` and writes the outputs."""
+
+    def __init__(self, cfg: TrainConfig) -> None:
+        cfg.validate()
+        self.cfg = cfg
+        torch.set_num_threads(cfg.threads)
+        if cfg.device.startswith("cuda") and not torch.cuda.is_available():
+            raise ValueError(f"device {cfg.device!r} requested but CUDA is not available")
+        self.device = torch.device(cfg.device)
+        torch.manual_seed(cfg.seed)
+        self.rng = np.random.default_rng(cfg.seed)
+        self.agent = Agent(cfg, self.device)
+        self.buffer = ReplayBuffer(cfg.buffer_size)
+        self.demos = ReplayBuffer(cfg.demo_buffer_size) if cfg.method in ("silp", "bc") else None
+        self.venv = silp.VecEnv(task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
+        self.evaluator = Evaluator(cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.success_radius)
+        self.epoch = 0
+        self.env_steps = 0
+        self.updates = 0
+        self.wall = 0.0
+        self.planner_s = 0.0
+        self.rows: list[dict] = []
+        self.last_good: Path | None = None
+        self.dir = cfg.run_dir
+        self.ckpt_path = self.dir / "checkpoint.pt"
+
+    # ---- persistence ----------------------------------------------------------------------
+    def save(self) -> None:
+        state = {
+            "identity": __import__("json").dumps(self.cfg.identity()),
+            "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
+            "wall": self.wall, "planner_s": self.planner_s,
+            "rows": __import__("json").dumps(self.rows),
+            "agent": self.agent.state_dict(),
+            "buffer": ckpt_io.to_torch(self.buffer.state()),
+            "demos": ckpt_io.to_torch(self.demos.state()) if self.demos is not None else {},
+            "np_rng": _rng_state(self.rng),
+            "torch_rng": torch.get_rng_state(),
+        }
+        ckpt_io.save_atomic(state, self.ckpt_path)
+        self.last_good = self.ckpt_path
+
+    def restore(self) -> None:
+        import json
+
+        c = ckpt_io.load(self.ckpt_path, self.cfg.identity())
+        self.epoch, self.env_steps, self.updates = int(c["epoch"]), int(c["env_steps"]), int(c["updates"])
+        self.wall, self.planner_s = float(c["wall"]), float(c["planner_s"])
+        self.rows = json.loads(c["rows"])
+        self.agent.load_state_dict(c["agent"])
+        self.buffer.load_state(ckpt_io.to_numpy(c["buffer"]))
+        if self.demos is not None:
+            self.demos.load_state(ckpt_io.to_numpy(c["demos"]))
+        _set_rng_state(self.rng, c["np_rng"])
+        torch.set_rng_state(c["torch_rng"])
+        self.last_good = self.ckpt_path
+
+    # ---- one epoch ------------------------------------------------------------------------
+    def policy(self, explore: bool):
+        return lambda obs: self.agent.act(obs, explore, self.rng)
+
+    def collect(self) -> float:
+        cfg = self.cfg
+        random_phase = self.epoch < cfg.random_epochs
+        if random_phase:
+            pol = lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))  # noqa: E731
+        else:
+            pol = self.policy(explore=True)
+        from trainer.rollout import run_episodes
+
+        e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), pol)
+        for i in range(len(e.length)):
+            self.buffer.add_episode(*e.episode(i))
+        self.env_steps += int(e.length.sum())
+        if cfg.method == "silp":
+            assert self.demos is not None
+            t0 = time.perf_counter()
+            demos = plan_silp_demos(e, cfg, seed=silp.split_seed(cfg.seed ^ 0x5117, self.epoch))
+            self.planner_s += time.perf_counter() - t0
+            self.demos.add_episode(*demos)
+        return float(e.success.mean())
+
+    def update(self) -> dict[str, float]:
+        cfg = self.cfg
+        metrics: dict[str, float] = {}
+        if len(self.buffer) == 0:
+            return metrics
+        use_demos = self.demos is not None and len(self.demos) > 0 and cfg.method == "silp"
+        n_pi = cfg.batch_size - cfg.demo_batch if use_demos else cfg.batch_size
+        for _ in range(cfg.updates_per_epoch):
+            if cfg.method == "her":
+                b = self.buffer.sample_her(self.rng, n_pi, cfg.her_k, cfg.success_radius)
+            else:
+                b = self.buffer.sample(self.rng, n_pi)
+            n_demo = 0
+            if use_demos:
+                assert self.demos is not None
+                b = Batch.cat(b, self.demos.sample(self.rng, cfg.demo_batch))
+                n_demo = cfg.demo_batch
+            metrics = self.agent.update(b, n_demo)
+            self.updates += 1
+            bad = [k for k, v in metrics.items() if not math.isfinite(v)]
+            if bad:
+                raise NanLossError(
+                    f"{', '.join(bad)} not finite at update {self.updates} (epoch {self.epoch}); "
+                    f"last good checkpoint: {self.last_good or 'none written yet'}"
+                )
+        return metrics
+
+    def bc_epoch(self) -> dict[str, float]:
+        assert self.demos is not None
+        metrics: dict[str, float] = {}
+        for _ in range(self.cfg.updates_per_epoch):
+            metrics = self.agent.bc_update(self.demos.sample(self.rng, self.cfg.batch_size))
+            self.updates += 1
+        return metrics
+
+    # ---- the run --------------------------------------------------------------------------
+    def run(self) -> dict:
+        cfg = self.cfg
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if cfg.resume:
+            if self.ckpt_path.exists():
+                self.restore()
+            else:
+                print(f"--resume: no checkpoint in {self.dir}, starting fresh", file=sys.stderr)
+        elif self.ckpt_path.exists():
+            raise CheckpointError(f"{self.dir} already holds a run; pass --resume to continue it or choose another --run-name")
+        (self.dir / "config.json").write_text(cfg.to_json())
+        if cfg.method == "bc" and self.demos is not None and len(self.demos) == 0:
+            self.demos.add_episode(*collect_policy_demos(cfg))
+        tb = TensorBoard(self.dir / "tb")
+        bar = None
+        if cfg.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=cfg.epochs, initial=self.epoch, desc=cfg.name, unit="epoch", dynamic_ncols=True)
+        try:
+            while self.epoch < cfg.epochs:
+                t0 = time.perf_counter()
+                if cfg.method == "bc":
+                    train_sr = float("nan")
+                    metrics = self.bc_epoch()
+                else:
+                    train_sr = self.collect()
+                    metrics = self.update()
+                self.epoch += 1
+                self.wall += time.perf_counter() - t0
+                if self.epoch % cfg.eval_every == 0 or self.epoch == cfg.epochs:
+                    row = {
+                        "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
+                        "wall_s": round(self.wall, 3), "updates_per_s": self.updates / max(self.wall, 1e-9),
+                        "planner_s": round(self.planner_s, 4), "demos": len(self.demos) if self.demos is not None else 0,
+                        "train/success_rate": train_sr, **metrics,
+                        **self.evaluator(self.policy(explore=False)),
+                    }
+                    self.rows.append(row)
+                    tb.log(row, self.epoch)
+                    write_csv(self.dir / "metrics.csv", self.rows)
+                    if bar is not None:
+                        bar.set_postfix(success=f"{row['eval/success_rate']:.2f}", steps_s=f"{self.env_steps / max(self.wall, 1e-9):.0f}")
+                if self.epoch % cfg.checkpoint_every == 0 or self.epoch == cfg.epochs:
+                    self.save()
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+            tb.close()
+        self.finish()
+        return self.rows[-1] if self.rows else {}
+
+    def finish(self) -> None:
+        cfg = self.cfg
+        write_csv(self.dir / "metrics.csv", self.rows)
+        if self.rows:
+            plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")
+        meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "epoch": self.epoch}
+        ckpt_io.export_actor(self.agent.actor, self.dir / "actor.safetensors", meta)
+        if cfg.mcap_episodes > 0:
+            silp.record_mcap(
+                str(self.dir / "policy.mcap"), self.policy(explore=False), task=cfg.task,
+                episodes=cfg.mcap_episodes, seed=cfg.eval_seed, max_steps=cfg.max_steps,
+            )

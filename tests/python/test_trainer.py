@@ -1,0 +1,176 @@
+"""The trainer: every method end to end through the real CLI, the BC loss and Q-filter,
+the 32/224 batch mix, HER rewards, determinism, and resume."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch", reason="the trainer tests need torch (scripts/setup.sh installs it)")
+
+import silp  # noqa: E402
+from trainer.agent import bc_loss  # noqa: E402
+from trainer.config import ConfigError, TrainConfig  # noqa: E402
+from trainer.replay import ReplayBuffer  # noqa: E402
+from trainer.train import Trainer  # noqa: E402
+
+TINY = [
+    "--epochs", "4", "--episodes-per-epoch", "4", "--updates-per-epoch", "6", "--max-steps", "20",
+    "--batch-size", "64", "--demo-batch", "8", "--hidden", "32", "32", "--random-epochs", "1",
+    "--eval-every", "2", "--eval-episodes", "8", "--checkpoint-every", "2", "--no-progress",
+]
+
+
+def train(tmp_path: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "trainer", *TINY, "--out", str(tmp_path), *args]
+    p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "error::RuntimeWarning"})
+    if check:
+        assert p.returncode == 0, p.stderr[-3000:]
+    return p
+
+
+def metrics(run: Path) -> list[dict]:
+    with (run / "metrics.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+@pytest.mark.parametrize("method", ["baseline", "her", "silp"])
+def test_methods_train_end_to_end(tmp_path, algo, method):
+    train(tmp_path, "--algo", algo, "--method", method, "--mcap-episodes", "1")
+    run = tmp_path / f"task2_{algo}_{method}_s0"
+    rows = metrics(run)
+    assert [int(r["epoch"]) for r in rows] == [2, 4]
+    assert int(rows[-1]["updates"]) == 24 and int(rows[-1]["env_steps"]) > 0
+    assert 0.0 <= float(rows[-1]["eval/success_rate"]) <= 1.0
+    for f in ("curves.png", "actor.safetensors", "checkpoint.pt", "config.json", "policy.mcap"):
+        assert (run / f).stat().st_size > 0, f
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["method"] == method and cfg["lambda2"] == 0.03125
+    if method == "silp":
+        assert int(rows[-1]["demos"]) > 0
+
+
+def test_bc_trains_from_exported_policies(tmp_path):
+    train(tmp_path, "--method", "baseline")
+    actor = tmp_path / "task2_sac_baseline_s0" / "actor.safetensors"
+    # Demos come from successful episodes only; a barely trained policy rarely succeeds,
+    # so collect from an easy setting: a large success radius.
+    train(tmp_path, "--method", "bc", "--bc-policies", str(actor), "--bc-demos", "200", "--success-radius", "0.5")
+    rows = metrics(tmp_path / "task2_sac_bc_s0")
+    assert int(rows[-1]["demos"]) == 200
+
+
+def test_unknown_names_list_valid_ones(tmp_path):
+    p = train(tmp_path, "--method", "dagger", check=False)
+    assert p.returncode != 0 and "baseline, her, silp, bc" in p.stderr
+    p = train(tmp_path, "--algo", "td3", check=False)
+    assert p.returncode != 0 and "sac, ddpg" in p.stderr
+
+
+def test_bc_loss_zero_where_filter_zero():
+    pi = torch.tensor([[0.1, 0.2, 0.3], [0.5, -0.5, 0.0], [1.0, 1.0, 1.0]])
+    a = torch.tensor([[0.0, 0.0, 0.0], [0.5, 0.5, 0.5], [0.0, 1.0, 1.0]])
+    assert bc_loss(pi, a, torch.zeros(3)).item() == 0.0
+    # Only row 1 kept: ||(0, -1, -0.5)||^2 = 1.25
+    assert bc_loss(pi, a, torch.tensor([0.0, 1.0, 0.0])).item() == pytest.approx(1.25)
+    assert bc_loss(pi, a, torch.ones(3)).item() == pytest.approx(0.14 + 1.25 + 1.0)
+
+
+def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
+    cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
+    t = Trainer(cfg)
+    t.collect()
+    seen = []
+    real = t.agent.update
+
+    def spy(batch, n_demo=0):
+        seen.append((len(batch.obs), n_demo))
+        # the demo rows are the last n_demo rows, and they come from the demo buffer
+        demo_obs = batch.obs[-n_demo:]
+        assert np.isin(demo_obs[:, 0], t.demos.obs[: len(t.demos), 0]).all()
+        return real(batch, n_demo)
+
+    t.agent.update = spy
+    t.update()
+    assert seen == [(256, 32)] * 3
+
+
+def test_her_rewards_equal_env_compute_reward():
+    env = silp.SilpReachEnv(task=2, max_steps=30)
+    buf = ReplayBuffer(10_000)
+    rng = np.random.default_rng(0)
+    for ep in range(20):
+        obs, _ = env.reset(seed=ep)
+        rows = []
+        state = env.native.observation()
+        while True:
+            a = rng.uniform(-1, 1, 3)
+            _, r, term, trunc, info = env.step(a)
+            nxt = env.native.observation()
+            rows.append((state, a, r, state if info["collided"] else nxt, float(term), info["collided"]))
+            state = nxt
+            if term or trunc:
+                break
+        buf.add_episode(*(np.array(c) for c in zip(*rows)))
+    b = buf.sample_her(rng, 4000, k=4, success_radius=0.05)
+    # Reward of each relabelled transition equals the env's own compute_reward; the
+    # collision flag is recovered from the stored reward (-10 only on collisions).
+    i = np.flatnonzero(b.rew == -10.0)
+    assert len(i) > 0
+    info = np.array([{"collided": c} for c in (b.rew == -10.0)])
+    expect = env.compute_reward(b.next_obs[:, 3:6], b.obs[:, 12:15], info)
+    np.testing.assert_allclose(b.rew, expect, rtol=1e-6, atol=1e-6)
+    assert (b.obs[:, 12:15] == b.next_obs[:, 12:15]).all()
+    # Relabelled goals are achieved goals of the same episode, so some transitions succeed.
+    assert (b.rew == 1.0).any()
+
+
+def test_same_seed_runs_are_identical(tmp_path):
+    train(tmp_path / "a", "--method", "silp")
+    train(tmp_path / "b", "--method", "silp")
+    ra, rb = metrics(tmp_path / "a" / "task2_sac_silp_s0"), metrics(tmp_path / "b" / "task2_sac_silp_s0")
+    for x, y in zip(ra, rb):
+        for k in x:
+            if k not in ("wall_s", "updates_per_s", "planner_s"):
+                assert x[k] == y[k], k
+
+
+def test_killed_and_resumed_run_matches_unbroken(tmp_path):
+    train(tmp_path / "full", "--method", "her", "--algo", "ddpg")
+    # "Kill" after epoch 2 (the checkpoint), then resume to epoch 4.
+    train(tmp_path / "cut", "--method", "her", "--algo", "ddpg", "--epochs", "2")
+    train(tmp_path / "cut", "--method", "her", "--algo", "ddpg", "--resume")
+    a = metrics(tmp_path / "full" / "task2_ddpg_her_s0")
+    b = metrics(tmp_path / "cut" / "task2_ddpg_her_s0")
+    assert len(a) == len(b) == 2
+    for x, y in zip(a, b):
+        for k in x:
+            if k not in ("wall_s", "updates_per_s", "planner_s"):
+                assert x[k] == y[k], (k, x[k], y[k])
+
+
+def test_resume_rejects_other_config_and_corrupt_files(tmp_path):
+    train(tmp_path, "--method", "baseline", "--epochs", "2")
+    p = train(tmp_path, "--method", "baseline", "--gamma", "0.9", "--resume", check=False)
+    assert p.returncode != 0 and "gamma" in p.stderr
+    ck = tmp_path / "task2_sac_baseline_s0" / "checkpoint.pt"
+    ck.write_bytes(b"not a checkpoint")
+    p = train(tmp_path, "--method", "baseline", "--resume", check=False)
+    assert p.returncode != 0 and "cannot read checkpoint" in p.stderr
+    p = train(tmp_path, "--method", "baseline", check=False)
+    assert p.returncode != 0 and "--resume" in p.stderr
+
+
+def test_config_validation():
+    with pytest.raises(ConfigError, match="sac, ddpg"):
+        TrainConfig(algo="ppo").validate()
+    with pytest.raises(ConfigError, match="bc-policies"):
+        TrainConfig(method="bc").validate()
