@@ -44,6 +44,17 @@ def plan_demos_batch(
 ) -> dict[str, Any]:
     """Plans SILP demonstrations (paper Alg. 1) for a batch of episodes in one call."""
 
+def prm_plan(
+    start_joints: _ArrayLike,
+    obstacle: _ArrayLike,
+    goal: _ArrayLike,
+    samples: int = 100,
+    k: int = 10,
+    resolution: float = 0.02,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """The PRM baseline: roadmap of ``samples`` configurations, A* from start to goal."""
+
 @final
 class Robot:
     """The UR5e model (gripper held down): FK, IK, Jacobian, f_s and f_a."""

@@ -207,7 +207,7 @@ def test_unknown_task_lists_the_valid_tasks(binary: Path, tmp_path: Path) -> Non
 def test_unknown_policy_lists_the_valid_policies(binary: Path, tmp_path: Path) -> None:
     proc = run(binary, "rollout", "--task", "1", "--policy", "greedy", "--out", str(tmp_path / "x.mcap"))
     assert proc.returncode != 0
-    assert "possible values: random" in proc.stderr, proc.stderr
+    assert "possible values: random, prm" in proc.stderr, proc.stderr
 
 
 def test_unwritable_output_fails_naming_the_path(binary: Path) -> None:
@@ -244,3 +244,15 @@ def test_check_table_for_one_task(binary: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert "acceptance rate" in proc.stdout and "task1" in proc.stdout
     assert "task2" not in proc.stdout
+
+
+def test_prm_policy_reaches_most_goals(binary: Path, tmp_path: Path) -> None:
+    out = tmp_path / "prm.mcap"
+    proc = run(binary, "rollout", "--task", "2", "--episodes", "20", "--seed", "3", "--policy", "prm", "--prm-samples", "300", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    m = re.search(r"path found in (\d+)/20 episodes", proc.stdout)
+    assert m is not None, proc.stdout
+    assert int(m.group(1)) >= 16, proc.stdout
+    # A found path is executed collision-free to the goal.
+    s = re.search(r"success rate [0-9.]+ \((\d+)/20\), (\d+) collisions", proc.stdout)
+    assert s is not None and int(s.group(1)) >= int(m.group(1)) - 1 and int(s.group(2)) == 0, proc.stdout

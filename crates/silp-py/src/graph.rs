@@ -6,7 +6,8 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use silp_env::RewardConfig;
-use silp_graph::{DemoSource, HindsightStrategy, SilpPlanConfig, SilpPlanner};
+use silp_env::ArmCollision;
+use silp_graph::{prm_actions, DemoSource, HindsightStrategy, PrmConfig, PrmOutcome, PrmPlanner, SilpPlanConfig, SilpPlanner};
 use silp_kin::{RobotModel, STATE_DIM};
 
 use crate::arrays::{as_f64, rows};
@@ -103,4 +104,76 @@ pub fn plan_demos_batch<'py>(
     out.set_item("path_len", PyArray1::from_vec(py, plans.iter().map(|p| p.path.len() as i64).collect()))?;
     out.set_item("source", plans.iter().map(|p| source_name(p.source)).collect::<Vec<_>>())?;
     Ok(out)
+}
+
+fn default_arm() -> PyResult<&'static ArmCollision> {
+    static ARM: OnceLock<ArmCollision> = OnceLock::new();
+    if let Some(a) = ARM.get() {
+        return Ok(a);
+    }
+    let arm = ArmCollision::new(default_robot()).map_err(crate::errors::env_err)?;
+    Ok(ARM.get_or_init(|| arm))
+}
+
+/// The PRM baseline: builds a roadmap of `samples` configurations for `obstacle` and
+/// queries a path from `start_joints` to a gripper-down configuration at `goal`.
+///
+/// Args:
+///     start_joints: (3,) start configuration.
+///     obstacle: (6,) box (xmin, xmax, ymin, ymax, zmin, zmax).
+///     goal: (3,) TCP goal position.
+///     samples: configurations sampled (the paper's comparison: 100).
+///     k: neighbours per node.
+///     resolution: joint-space collision-check resolution of edges (rad).
+///     seed: sampling seed.
+///
+/// Returns:
+///     dict: outcome ("found", "no_path", "start_invalid", "goal_unreachable",
+///     "goal_invalid"), waypoints (K, 3), actions (M, 3) (the path split into valid
+///     actions), cost, nodes, edges, build_s, query_s.
+#[pyfunction]
+#[pyo3(signature = (start_joints, obstacle, goal, samples=100, k=10, resolution=0.02, seed=0))]
+#[allow(clippy::too_many_arguments)]
+pub fn prm_plan<'py>(
+    py: Python<'py>,
+    start_joints: &Bound<'py, PyAny>,
+    obstacle: &Bound<'py, PyAny>,
+    goal: &Bound<'py, PyAny>,
+    samples: usize,
+    k: usize,
+    resolution: f64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ep = crate::env::parse_episode(start_joints, obstacle, goal)?;
+    let arm = default_arm()?;
+    let cfg = PrmConfig { samples, k, resolution, seed, ..PrmConfig::default() };
+    let (stats, q) = py
+        .detach(|| -> silp_graph::Result<_> {
+            let prm = PrmPlanner::build(arm, ep.obstacle, &cfg)?;
+            let q = prm.query(&ep.start_joints, &ep.goal)?;
+            Ok((*prm.stats(), q))
+        })
+        .map_err(graph_err)?;
+    let d = PyDict::new(py);
+    let (name, waypoints, cost) = match &q.outcome {
+        PrmOutcome::Found(p) => ("found", p.waypoints.clone(), p.cost),
+        PrmOutcome::NoPath => ("no_path", vec![], f64::INFINITY),
+        PrmOutcome::StartInvalid => ("start_invalid", vec![], f64::INFINITY),
+        PrmOutcome::GoalUnreachable => ("goal_unreachable", vec![], f64::INFINITY),
+        PrmOutcome::GoalInvalid => ("goal_invalid", vec![], f64::INFINITY),
+        #[allow(unreachable_patterns)]
+        _ => ("other", vec![], f64::INFINITY),
+    };
+    let actions = prm_actions(&waypoints);
+    d.set_item("outcome", name)?;
+    let nw = waypoints.len();
+    d.set_item("waypoints", PyArray1::from_vec(py, waypoints.into_iter().flatten().collect()).reshape([nw, 3])?)?;
+    let na = actions.len();
+    d.set_item("actions", PyArray1::from_vec(py, actions.into_iter().flatten().collect()).reshape([na, 3])?)?;
+    d.set_item("cost", cost)?;
+    d.set_item("nodes", stats.nodes)?;
+    d.set_item("edges", stats.edges)?;
+    d.set_item("build_s", stats.build_time.as_secs_f64())?;
+    d.set_item("query_s", q.time.as_secs_f64())?;
+    Ok(d)
 }

@@ -27,6 +27,7 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(split_seed, m)?)?;
     m.add_function(wrap_pyfunction!(mcap::record_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(graph::plan_demos_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(graph::prm_plan, m)?)?;
     Ok(())
 }
 

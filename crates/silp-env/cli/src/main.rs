@@ -14,6 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
+use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 use silp_env::{
     reachable, Aabb, Contact, EnvConfig, EnvError, RapierScene, ReachEnv, SamplerStats, TaskId, TASK1_GOAL, TASK1_START,
 };
@@ -45,12 +46,54 @@ enum Command {
 enum Policy {
     /// Uniform random actions in [-1, 1]^3.
     Random,
+    /// The PRM baseline as a scripted expert: a roadmap of `--prm-samples` configurations
+    /// per episode, A* from the start to a goal configuration, the path split into actions
+    /// of at most 0.125 rad per joint; zero actions once the path is done or when none was found.
+    Prm,
 }
 
-impl Policy {
-    fn act(self, rng: &mut ChaCha8Rng) -> [f64; 3] {
+/// What the PRM policy did over a rollout.
+#[derive(Default)]
+struct PrmTally {
+    queries: u64,
+    found: u64,
+    seconds: Vec<f64>,
+}
+
+/// Per-episode action source.
+enum Actor {
+    Random,
+    Script(std::collections::VecDeque<[f64; 3]>),
+}
+
+impl Actor {
+    fn start(policy: Policy, env: &ReachEnv, args: &RolloutArgs, episode: u64, tally: &mut PrmTally) -> Result<Self> {
+        Ok(match policy {
+            Policy::Random => Actor::Random,
+            Policy::Prm => {
+                let ep = env.episode().context("episode not started")?;
+                let cfg = PrmConfig { samples: usize::try_from(args.prm_samples)?, k: args.prm_k, seed: args.seed ^ episode, ..PrmConfig::default() };
+                let t0 = Instant::now();
+                let prm = PrmPlanner::build(env.arm(), ep.obstacle, &cfg)?;
+                let q = prm.query(&ep.start_joints, &ep.goal)?;
+                tally.seconds.push(t0.elapsed().as_secs_f64());
+                tally.queries += 1;
+                let actions = match q.path() {
+                    Some(path) => {
+                        tally.found += 1;
+                        prm_actions(&path.waypoints).into_iter().collect()
+                    }
+                    None => Default::default(),
+                };
+                Actor::Script(actions)
+            }
+        })
+    }
+
+    fn act(&mut self, rng: &mut ChaCha8Rng) -> [f64; 3] {
         match self {
-            Policy::Random => std::array::from_fn(|_| rng.random_range(-1.0..=1.0)),
+            Actor::Random => std::array::from_fn(|_| rng.random_range(-1.0..=1.0)),
+            Actor::Script(q) => q.pop_front().unwrap_or([0.0; 3]),
         }
     }
 }
@@ -100,6 +143,12 @@ struct RolloutArgs {
     /// Episode step limit T [default: the env's, 100].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     max_steps: Option<u32>,
+    /// PRM policy: configurations sampled per roadmap (the paper's comparison used 100).
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    prm_samples: u64,
+    /// PRM policy: neighbours each node is connected to.
+    #[arg(long, default_value_t = 10)]
+    prm_k: usize,
 }
 
 #[derive(clap::Args, Debug)]
@@ -160,11 +209,13 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     let start = Instant::now();
     let bar = progress(args.episodes, "rollout")?;
     bar.set_message("episodes");
-    for _ in 0..args.episodes {
+    let mut tally = PrmTally::default();
+    for episode in 0..args.episodes {
         env.reset(None)?;
         log.begin_episode(&env)?;
+        let mut actor = Actor::start(args.policy, &env, args, episode, &mut tally)?;
         while !env.is_done() {
-            let a = args.policy.act(&mut rng);
+            let a = actor.act(&mut rng);
             let info = env.step(&a)?;
             log.log_step(&env, &a, &info)?;
         }
@@ -184,6 +235,17 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         args.out.display(),
         start.elapsed().as_secs_f64()
     );
+    if tally.queries > 0 {
+        tally.seconds.sort_by(f64::total_cmp);
+        println!(
+            "PRM ({} samples, k = {}): path found in {}/{} episodes, median {:.2} ms per build + query",
+            args.prm_samples,
+            args.prm_k,
+            tally.found,
+            tally.queries,
+            1e3 * tally.seconds[tally.seconds.len() / 2]
+        );
+    }
     Ok(())
 }
 
@@ -272,7 +334,7 @@ fn check_task(task: TaskId, args: &CheckArgs, bar: &ProgressBar) -> Result<TaskR
         cmp.set_obstacle(&env, &obstacle);
         cmp.compare(&env, &env.joints(), &obstacle);
         while !env.is_done() {
-            let a = Policy::Random.act(&mut rng);
+            let a = Actor::Random.act(&mut rng);
             let commanded = env.robot().step_joints(&env.joints(), &a);
             cmp.compare(&env, &commanded, &obstacle);
             let info = env.step(&a)?;

@@ -1,0 +1,87 @@
+"""SILP planning and the PRM baseline through the binding."""
+
+import numpy as np
+import pytest
+
+import silp
+
+
+def rollouts(n=6, seed=0, steps=60):
+    env = silp.Env(task=2, seed=seed, max_steps=steps)
+    rng = np.random.default_rng(seed)
+    eps, reached = [], []
+    for _ in range(n):
+        s = [env.reset()]
+        while True:
+            st, r, term, trunc, coll, succ, _ = env.step(rng.uniform(-1, 1, 3))
+            s.append(st)
+            if term or trunc:
+                break
+        eps.append(np.array(s))
+        reached.append(term)
+    return eps, np.array(reached)
+
+
+def pack(eps):
+    return np.ascontiguousarray(np.concatenate(eps)), np.cumsum([0] + [len(e) for e in eps]).astype(np.int64)
+
+
+@pytest.mark.parametrize("strategy", ["final", "closest", "random"])
+def test_demos_replay_through_f_s_and_rewards_match(strategy):
+    eps, reached = rollouts()
+    states, offsets = pack(eps)
+    out = silp.plan_demos_batch(states, offsets, reached=reached, strategy=strategy, seed=3)
+    n = len(out["rew"])
+    assert n > 0 and out["obs"].shape == (n, 15) and out["act"].shape == (n, 3)
+    assert np.abs(out["act"]).max() <= 1.0 + 1e-9
+    robot = silp.Robot()
+    np.testing.assert_allclose(robot.f_s(out["obs"], out["act"]), out["next_obs"], atol=1e-9)
+    # consecutive transitions of one demo chain: next_obs[t] == obs[t+1]
+    same = out["episode"][1:] == out["episode"][:-1]
+    np.testing.assert_allclose(out["next_obs"][:-1][same], out["obs"][1:][same], atol=1e-12)
+    goal = out["obs"][:, 12:15]
+    expect = silp.compute_reward(out["next_obs"][:, 3:6], goal, None)
+    np.testing.assert_array_equal(out["rew"], expect)
+    # a demo is never longer than the raw trajectory to its goal node
+    for e in range(len(eps)):
+        assert (out["episode"] == e).sum() <= out["goal_index"][e]
+    assert set(out["source"]) <= {"planned", "raw_segment", "empty"}
+
+
+def test_planner_errors_are_named():
+    eps, reached = rollouts(2)
+    states, offsets = pack(eps)
+    with pytest.raises(silp.UnknownNameError, match="final"):
+        silp.plan_demos_batch(states, offsets, strategy="future")
+    with pytest.raises(silp.InvalidConfigError):
+        silp.plan_demos_batch(states, offsets, d=0.0)
+    bad = states.copy()
+    bad[3, 4] = np.nan
+    with pytest.raises(silp.NonFiniteError):
+        silp.plan_demos_batch(bad, offsets)
+    with pytest.raises(silp.ShapeError):
+        silp.plan_demos_batch(states, np.array([0, 5, 2], dtype=np.int64))
+    with pytest.raises(silp.ShapeError):
+        silp.plan_demos_batch(states[:, :14], offsets)
+
+
+def test_prm_finds_collision_free_paths():
+    env = silp.Env(task=2, seed=5)
+    found = 0
+    for k in range(10):
+        env.reset()
+        ep = env.episode
+        res = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=300, seed=k)
+        if res["outcome"] != "found":
+            continue
+        found += 1
+        assert np.abs(res["actions"]).max() <= 1.0 + 1e-12
+        # executing the scripted actions in the env reaches the goal without collisions
+        env.reset_to(ep["start_joints"], ep["obstacle"], ep["goal"])
+        for a in res["actions"]:
+            _, r, term, trunc, coll, succ, _ = env.step(a)
+            assert not coll
+            if term:
+                break
+        assert term
+    assert found >= 8
