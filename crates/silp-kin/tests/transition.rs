@@ -7,7 +7,9 @@ fn f_a_inverts_f_s_away_from_limits() {
     let mut rng = crate::rng(6);
     for _ in 0..1000 {
         let mut s = [0.0; STATE_DIM];
-        let j = [rng.random_range(-2.5..2.5), rng.random_range(-2.9..-0.2), rng.random_range(-2.5..2.5)];
+        // Joints at least one full action (0.125 rad) inside the limits, so nothing saturates.
+        let lim = robot.active_limits();
+        let j: [f64; 3] = std::array::from_fn(|k| rng.random_range(lim[k].lower + 0.13..lim[k].upper - 0.13));
         s[..3].copy_from_slice(&j);
         for v in s[6..].iter_mut() {
             *v = rng.random_range(-1.0..1.0);
