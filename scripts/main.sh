@@ -1,10 +1,19 @@
 #!/usr/bin/env bash
-# The main job. For now (the trainer is a later issue): set up, roll out a random policy
-# on Task 2, and write an MCAP file you can open in Foxglove.
+# The main job: set up, train SAC-SILP on Task 2 with the default budget, evaluate on the
+# fixed evaluation set, and leave the learning curve, the policy and an MCAP of its
+# rollouts in runs/main/task2_sac_silp_s0/. Resumable: run it again to continue a
+# run that was cut off. Budget: EPOCHS (default 300 of the paper's 1000; each epoch is 10
+# episodes and 64 updates), e.g. `EPOCHS=1000 ./scripts/main.sh` for the paper's protocol.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/silp/target}"
+EPOCHS="${EPOCHS:-300}"
 scripts/setup.sh
-mkdir -p runs
-"$CARGO_TARGET_DIR/release/silp-env" rollout --task 2 --episodes 20 --seed 0 --policy random --out runs/task2_random.mcap
-echo "open runs/task2_random.mcap in Foxglove (File > Open local file)"
+run=runs/main/task2_sac_silp_s0
+.venv/bin/silp-train --task 2 --algo sac --method silp --seed 0 --epochs "$EPOCHS" \
+  --out runs/main --resume --mcap-episodes 10
+.venv/bin/silp-eval --policy "$run/actor.safetensors" --task 2 --episodes 100
+echo "learning curve: $run/curves.png"
+echo "policy:         $run/actor.safetensors"
+echo "rollouts:       $run/policy.mcap (open in Foxglove)"
+echo "metrics:        $run/metrics.csv (TensorBoard: $run/tb)"

@@ -14,5 +14,5 @@ fi
   "torch>=2.4" "safetensors>=0.4" "tyro>=0.8" "matplotlib>=3.7" "tensorboard>=2.14" "tqdm>=4.60"
 # maturin needs VIRTUAL_ENV to install into .venv
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --release -q
-cargo build --release -q -p silp-env --bin silp-env
+cargo build --release -q -p silp-env-cli
 echo "setup done: .venv ready, CLI at $CARGO_TARGET_DIR/release/silp-env"

@@ -1,0 +1,69 @@
+"""Gradient-update throughput of the trainer, one torch thread, batch 256, updates drawn
+from a filled replay buffer exactly as the training loop does (sampling included).
+
+Compare with Stable-Baselines3 on the same machine and core:
+    python shared/anchors/bench_sb3.py sac 1 --warm 1200 --window 2000              (SAC [256,256])
+    python shared/anchors/bench_sb3.py ddpg 1 --arch 400,300 --warm 1200 --window 2000
+
+Usage: python benches/bench_updates.py [--n 600] [--reps 3]
+Prints one JSON line per (algo, hidden, method).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+
+from trainer.agent import Agent
+from trainer.config import TrainConfig
+from trainer.replay import Batch, ReplayBuffer
+
+
+def filled(n: int, rng: np.random.Generator) -> ReplayBuffer:
+    b = ReplayBuffer(n)
+    b.add_episode(rng.normal(size=(n, 15)), rng.uniform(-1, 1, (n, 3)), -rng.random(n), rng.normal(size=(n, 15)), np.zeros(n))
+    return b
+
+
+def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int) -> dict:
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    cfg = TrainConfig(algo=algo, hidden=hidden, method=method)
+    agent = Agent(cfg, torch.device("cpu"))
+    buf, demos = filled(100_000, rng), filled(10_000, rng)
+    n_demo = cfg.demo_batch if method == "silp" else 0
+
+    def step() -> None:
+        b = buf.sample(rng, cfg.batch_size - n_demo)
+        if n_demo:
+            b = Batch.cat(b, demos.sample(rng, n_demo))
+        agent.update(b, n_demo)
+
+    for _ in range(50):
+        step()
+    rates = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            step()
+        rates.append(n / (time.perf_counter() - t0))
+    return {"algo": algo, "hidden": list(hidden), "method": method, "updates_per_s": float(np.median(rates)), "reps": rates}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--n", type=int, default=600)
+    p.add_argument("--reps", type=int, default=3)
+    a = p.parse_args()
+    for algo, hidden in (("sac", (256, 256)), ("ddpg", (400, 300)), ("sac", (512, 256, 64)), ("ddpg", (512, 256, 64))):
+        for method in ("baseline", "silp"):
+            print(json.dumps(run(algo, hidden, method, a.n, a.reps)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
