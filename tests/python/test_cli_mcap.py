@@ -4,7 +4,7 @@ its `check` command reports sane numbers.
 The binary is found via ``SILP_ENV_BIN``, else ``$CARGO_TARGET_DIR/{release,debug}/silp-env``,
 else ``target/{release,debug}/silp-env`` in the repository, else the project's shared
 target dir ``~/.cache/silp/target``. Build it with
-``cargo build --release -p silp-env --bin silp-env``.
+``cargo build --release -p silp-env-cli``.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def binary() -> Path:
     path = _find_binary()
     if path is None:
         pytest.skip(
-            "silp-env binary not built: run `cargo build --release -p silp-env --bin silp-env` "
+            "silp-env binary not built: run `cargo build --release -p silp-env-cli` "
             "(with CARGO_TARGET_DIR set as for the build) or set SILP_ENV_BIN"
         )
     assert path.is_file(), f"SILP_ENV_BIN={path} does not exist"
