@@ -12,7 +12,8 @@ use crate::model::RobotModel;
 /// One IK solution and which branch it is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IkSolution {
-    /// Active joints `(j1, j2, j3)` in rad, wrapped into (−π, π].
+    /// Active joints `(j1, j2, j3)` in rad, each taken in the representation (angle plus a
+    /// multiple of 2π) that lies within the joint's limits.
     pub joints: [f64; 3],
     /// `true` when the arm reaches forward (positive planar reach), `false` when it
     /// reaches back over the base.
@@ -30,6 +31,16 @@ pub fn wrap_angle(a: f64) -> f64 {
         w -= two_pi;
     }
     w
+}
+
+/// Shifts each angle by a multiple of 2π into its limits; `None` if one cannot be.
+fn within_limits(q: [f64; 3], limits: &[crate::model::JointLimit; 3]) -> Option<[f64; 3]> {
+    let mut out = q;
+    for (v, l) in out.iter_mut().zip(limits.iter()) {
+        let shifted = [*v, *v + std::f64::consts::TAU, *v - std::f64::consts::TAU];
+        *v = shifted.into_iter().find(|x| *x >= l.lower && *x <= l.upper)?;
+    }
+    Some(out)
 }
 
 impl RobotModel {
@@ -61,11 +72,9 @@ impl RobotModel {
                 let (s3, c3v) = j3.sin_cos();
                 let j2 = wrap_angle(v.atan2(u) - (g.a3 * s3).atan2(g.a2 + g.a3 * c3v));
                 let j3 = wrap_angle(j3);
-                let joints = [j1, j2, j3];
-                let ok = joints.iter().zip(limits.iter()).all(|(q, l)| *q >= l.lower && *q <= l.upper);
-                if !ok {
+                let Some(joints) = within_limits([j1, j2, j3], &limits) else {
                     continue;
-                }
+                };
                 // Elbow height relative to the shoulder–wrist chord (in the arm plane).
                 let (s2, c2) = j2.sin_cos();
                 let elbow = (g.a2 * c2, g.a2 * s2);

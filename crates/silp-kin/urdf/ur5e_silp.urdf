@@ -16,9 +16,9 @@
   0.007 m), rounded up by about 5 mm, and a box for the gripper. `tcp` is the centre of
   the fingertips, 0.235 m below the flange (public 2F-140 models: 0.23-0.24 m closed).
 
-  Active joint limits are SILP's: shoulder pan [-pi/2, pi] keeps the configurations whose
-  TCP can be in the workspace (x >= 0) in one connected set (docs/DESIGN.md, "Joint
-  limits"); shoulder lift [-pi, 0] keeps the upper arm at or above shoulder height; elbow
+  Active joint limits are SILP's: shoulder pan [-pi/2, 3pi/2], a full turn whose seam lies
+  where no configuration with the TCP in the workspace (x >= 0) needs it, so those
+  configurations form one connected set (docs/DESIGN.md, "Active joint limits"); shoulder lift [-pi, 0] keeps the upper arm at or above shoulder height; elbow
   [-pi, pi]. The wrist joints keep the UR5e's +-2 pi.
 -->
 <robot name="ur5e_silp">
@@ -84,7 +84,7 @@
   <joint name="shoulder_pan_joint" type="revolute">
     <parent link="base_link"/><child link="shoulder_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-1.5707963267948966" upper="3.141592653589793" effort="150" velocity="3.14159"/>
+    <limit lower="-1.5707963267948966" upper="4.71238898038469" effort="150" velocity="3.14159"/>
   </joint>
   <joint name="shoulder_lift_joint" type="revolute">
     <parent link="shoulder_link"/><child link="upper_arm_link"/>
