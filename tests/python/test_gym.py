@@ -65,3 +65,22 @@ def test_vector_env_same_step_autoreset():
 def test_render_mode_rejected():
     with pytest.raises(silp.UnknownNameError):
         silp.SilpReachEnv(render_mode="human")
+
+
+def test_stable_baselines3_her_replay_buffer_runs_unchanged():
+    sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is installed by scripts/setup.sh")
+    env = gym.make("silp/Reach-Task2-v0", max_steps=20)
+    model = sb3.SAC(
+        "MultiInputPolicy", env, replay_buffer_class=sb3.HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        learning_starts=64, batch_size=32, policy_kwargs={"net_arch": [16]}, seed=0, device="cpu",
+    )
+    model.learn(200)
+    buf = model.replay_buffer
+    assert buf.size() > 0
+    # HER relabelled samples carry rewards computed by our compute_reward.
+    sample = buf.sample(64)
+    d = np.linalg.norm(sample.next_observations["achieved_goal"].numpy() - sample.observations["desired_goal"].numpy(), axis=-1)
+    r = sample.rewards.numpy().ravel()
+    ok = np.isclose(r, -d, atol=1e-5) | (r == 1.0) | (r == -10.0)
+    assert ok.all()
