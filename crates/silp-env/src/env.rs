@@ -75,17 +75,8 @@ impl EnvConfig {
         if self.max_steps == 0 {
             return bad("max_steps", "0".into(), "must be at least 1");
         }
-        let r = &self.reward;
-        if !(r.success_radius.is_finite() && r.success_radius > 0.0) {
-            return bad("success_radius", r.success_radius.to_string(), "must be positive and finite");
-        }
-        if !(r.collision.is_finite() && r.success.is_finite()) {
-            return bad("reward", format!("{r:?}"), "rewards must be finite");
-        }
-        let w = &self.workspace;
-        if (0..3).any(|k| !(w.min[k].is_finite() && w.max[k].is_finite() && w.min[k] < w.max[k])) {
-            return bad("workspace", format!("{w:?}"), "needs finite min < max on every axis");
-        }
+        self.reward.validate()?;
+        self.workspace.validate_workspace()?;
         if let Some(t) = self.tool_length {
             if !(t.is_finite() && t > 0.0) {
                 return bad("tool_length", t.to_string(), "must be positive and finite");

@@ -24,6 +24,21 @@ pub fn distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl RewardConfig {
+    /// Checks the success radius is positive and the rewards finite; errors name the setting.
+    pub fn validate(&self) -> crate::Result<()> {
+        if !(self.success_radius.is_finite() && self.success_radius > 0.0) {
+            return Err(crate::EnvError::InvalidConfig {
+                field: "success_radius",
+                value: self.success_radius.to_string(),
+                reason: "must be positive and finite",
+            });
+        }
+        if !(self.collision.is_finite() && self.success.is_finite()) {
+            return Err(crate::EnvError::InvalidConfig { field: "reward", value: format!("{self:?}"), reason: "rewards must be finite" });
+        }
+        Ok(())
+    }
+
     /// `r(s, a, s')`: `collision` if `s'` collides; `success` if `|ee' − g| < err`;
     /// otherwise `−|ee' − g|`.
     #[inline]

@@ -93,9 +93,7 @@ impl VecEnv {
         check_len("actions", actions.len(), n * 3)?;
         check_len("obs", out.obs.len(), n * STATE_DIM)?;
         check_len("final_obs", out.final_obs.len(), n * STATE_DIM)?;
-        for (what, len) in [("reward", out.reward.len())] {
-            check_len(what, len, n)?;
-        }
+        check_len("reward", out.reward.len(), n)?;
         for (what, len) in [("terminated", out.terminated.len()), ("truncated", out.truncated.len()), ("collided", out.collided.len())] {
             check_len(what, len, n)?;
         }

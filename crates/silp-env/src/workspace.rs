@@ -35,6 +35,17 @@ impl Aabb {
     pub fn overlaps(&self, o: &Aabb) -> bool {
         (0..3).all(|k| self.min[k] <= o.max[k] && o.min[k] <= self.max[k])
     }
+    /// Checks the box can serve as a workspace: finite, with min < max on every axis.
+    pub fn validate_workspace(&self) -> crate::Result<()> {
+        if (0..3).any(|k| !(self.min[k].is_finite() && self.max[k].is_finite() && self.min[k] < self.max[k])) {
+            return Err(crate::EnvError::InvalidConfig {
+                field: "workspace",
+                value: format!("{self:?}"),
+                reason: "needs finite min < max on every axis",
+            });
+        }
+        Ok(())
+    }
     /// The paper's obstacle encoding `(xmin, xmax, ymin, ymax, zmin, zmax)`.
     pub fn to_paper(&self) -> [f64; 6] {
         [self.min[0], self.max[0], self.min[1], self.max[1], self.min[2], self.max[2]]

@@ -63,17 +63,8 @@ impl SilpPlanConfig {
         if !(self.edge_resolution.is_finite() && self.edge_resolution > 0.0) {
             return bad("edge_resolution", self.edge_resolution.to_string(), "must be positive and finite (rad)");
         }
-        let r = &self.reward;
-        if !(r.success_radius.is_finite() && r.success_radius > 0.0) {
-            return bad("success_radius", r.success_radius.to_string(), "must be positive and finite");
-        }
-        if !(r.collision.is_finite() && r.success.is_finite()) {
-            return bad("reward", format!("{r:?}"), "rewards must be finite");
-        }
-        let w = &self.workspace;
-        if (0..3).any(|k| !(w.min[k].is_finite() && w.max[k].is_finite() && w.min[k] < w.max[k])) {
-            return bad("workspace", format!("{w:?}"), "needs finite min < max on every axis");
-        }
+        self.reward.validate()?;
+        self.workspace.validate_workspace()?;
         Ok(())
     }
 }

@@ -60,14 +60,7 @@ impl PrmConfig {
                 reason: "must be positive and finite (rad)",
             });
         }
-        let w = &self.workspace;
-        if (0..3).any(|k| !(w.min[k].is_finite() && w.max[k].is_finite() && w.min[k] < w.max[k])) {
-            return Err(GraphError::InvalidConfig {
-                field: "workspace",
-                value: format!("{w:?}"),
-                reason: "needs finite min < max on every axis",
-            });
-        }
+        self.workspace.validate_workspace()?;
         Ok(())
     }
 }

@@ -151,7 +151,7 @@ impl RobotModel {
                     if (axis[0].abs() + axis[1].abs() + (axis[2] - 1.0).abs()) > 1e-12 {
                         return Err(bad(format!("joint '{}'", j.name), format!("axis {axis:?}; expected 0 0 1")));
                     }
-                    if !(j.limit.lower < j.limit.upper) {
+                    if j.limit.lower.partial_cmp(&j.limit.upper) != Some(std::cmp::Ordering::Less) {
                         return Err(bad(
                             format!("joint '{}'", j.name),
                             format!("limit lower {} is not below upper {}", j.limit.lower, j.limit.upper),

@@ -12,7 +12,7 @@ fn urdf_chain_matches_dh_table_on_random_configurations() {
     let robot = RobotModel::default();
     let mut rng = crate::rng(1);
     for _ in 0..2000 {
-        let q: [f64; 6] = std::array::from_fn(|_| rng.random_range(-6.28..6.28));
+        let q: [f64; 6] = std::array::from_fn(|_| rng.random_range(-std::f64::consts::TAU..std::f64::consts::TAU));
         let a = flange(&robot, &q);
         let b = dh_flange_pose(&q);
         assert!((a.translation.vector - b.translation.vector).norm() < 1e-9, "q={q:?}");

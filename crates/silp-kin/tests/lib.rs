@@ -1,4 +1,5 @@
 //! Integration tests of silp-kin: one binary, one module per concept.
+#![allow(clippy::unwrap_used, reason = "tests fail loudly on errors")]
 mod fk;
 mod ik;
 mod jacobian;

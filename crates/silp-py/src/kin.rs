@@ -67,7 +67,7 @@ impl Robot {
     fn active_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let l = self.inner.active_limits();
         let v: Vec<f64> = l.iter().flat_map(|l| [l.lower, l.upper]).collect();
-        Ok(PyArray1::from_vec(py, v).reshape([3, 2])?)
+        PyArray1::from_vec(py, v).reshape([3, 2])
     }
 
     /// Six joint angles for active joints with the gripper down: (3,) -> (6,), (N, 3) -> (N, 6).
@@ -100,7 +100,7 @@ impl Robot {
                 }
             }
         }
-        Ok(PyArray1::from_vec(py, out).reshape([frames.len(), 4, 4])?)
+        PyArray1::from_vec(py, out).reshape([frames.len(), 4, 4])
     }
 
     /// TCP position with the gripper down: (3,) -> (3,), (N, 3) -> (N, 3).
@@ -125,7 +125,7 @@ impl Robot {
         let sols = self.inner.ik_gripper_down(&to_3(s)).map_err(kin_err)?;
         let k = sols.len();
         let v: Vec<f64> = sols.iter().flat_map(|x| x.joints).collect();
-        Ok(PyArray1::from_vec(py, v).reshape([k, 3])?)
+        PyArray1::from_vec(py, v).reshape([k, 3])
     }
 
     /// Jacobian of the TCP position in the active joints, (3,) -> (3, 3).
@@ -137,7 +137,7 @@ impl Robot {
         }
         check_finite("joints", s, 3)?;
         let j = self.inner.tcp_jacobian(&to_3(s));
-        Ok(PyArray1::from_vec(py, j.iter().flatten().copied().collect()).reshape([3, 3])?)
+        PyArray1::from_vec(py, j.iter().flatten().copied().collect()).reshape([3, 3])
     }
 
     /// The paper's transition f_s(s, a): (15,),(3,) -> (15,) or batched (N, 15),(N, 3) -> (N, 15).
