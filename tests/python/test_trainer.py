@@ -174,3 +174,13 @@ def test_config_validation():
         TrainConfig(algo="ppo").validate()
     with pytest.raises(ConfigError, match="bc-policies"):
         TrainConfig(method="bc").validate()
+
+
+def test_report_aggregates_seeds(tmp_path):
+    for seed in ("0", "1"):
+        train(tmp_path / "runs", "--method", "baseline", "--seed", seed)
+    p = subprocess.run([sys.executable, "-m", "trainer.report", str(tmp_path / "runs"), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    table = (tmp_path / "rep" / "table.md").read_text()
+    assert "| 2 | SAC-baseline | 2 | 4 |" in table
+    assert (tmp_path / "rep" / "curves.png").stat().st_size > 0
