@@ -46,13 +46,17 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int) -> d
 
     for _ in range(50):
         step()
-    rates = []
+    rates, cpu = [], []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(n):
             step()
         rates.append(n / (time.perf_counter() - t0))
-    return {"algo": algo, "hidden": list(hidden), "method": method, "updates_per_s": float(np.median(rates)), "reps": rates}
+        cpu.append(n / (time.process_time() - c0))
+    return {
+        "algo": algo, "hidden": list(hidden), "method": method, "updates_per_s": float(np.median(rates)),
+        "updates_per_cpu_s": float(np.median(cpu)), "reps": rates,
+    }
 
 
 def main() -> None:
