@@ -4,13 +4,12 @@ trained policies for the BC baseline."""
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 import silp
 from trainer.checkpoint import load_actor
 from trainer.config import TrainConfig
 from trainer.rollout import Episodes, run_episodes
-
-import torch
 
 
 def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarray, ...]:

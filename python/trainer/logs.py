@@ -44,8 +44,7 @@ def plot_curves(rows: list[dict], path: Path, title: str) -> None:
 
 
 class TensorBoard:
-    """Scalars to TensorBoard when the package is present; silently absent otherwise is
-    not allowed: the import error is raised at construction."""
+    """Scalars to TensorBoard (``torch.utils.tensorboard``; needs the tensorboard package)."""
 
     def __init__(self, logdir: Path) -> None:
         from torch.utils.tensorboard import SummaryWriter

@@ -6,6 +6,7 @@ continues exactly as the unbroken run would."""
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -23,6 +24,7 @@ from trainer.demos import collect_policy_demos, plan_silp_demos
 from trainer.evaluate import Evaluator
 from trainer.logs import TensorBoard, plot_curves, write_csv
 from trainer.replay import Batch, ReplayBuffer
+from trainer.rollout import run_episodes
 
 
 class NanLossError(RuntimeError):
@@ -30,14 +32,10 @@ class NanLossError(RuntimeError):
 
 
 def _rng_state(rng: np.random.Generator) -> str:
-    import json
-
     return json.dumps(rng.bit_generator.state)
 
 
 def _set_rng_state(rng: np.random.Generator, s: str) -> None:
-    import json
-
     rng.bit_generator.state = json.loads(s)
 
 
@@ -71,10 +69,10 @@ class Trainer:
     # ---- persistence ----------------------------------------------------------------------
     def save(self) -> None:
         state = {
-            "identity": __import__("json").dumps(self.cfg.identity()),
+            "identity": json.dumps(self.cfg.identity()),
             "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
             "wall": self.wall, "planner_s": self.planner_s,
-            "rows": __import__("json").dumps(self.rows),
+            "rows": json.dumps(self.rows),
             "agent": self.agent.state_dict(),
             "buffer": ckpt_io.to_torch(self.buffer.state()),
             "demos": ckpt_io.to_torch(self.demos.state()) if self.demos is not None else {},
@@ -85,8 +83,6 @@ class Trainer:
         self.last_good = self.ckpt_path
 
     def restore(self) -> None:
-        import json
-
         c = ckpt_io.load(self.ckpt_path, self.cfg.identity())
         self.epoch, self.env_steps, self.updates = int(c["epoch"]), int(c["env_steps"]), int(c["updates"])
         self.wall, self.planner_s = float(c["wall"]), float(c["planner_s"])
@@ -110,8 +106,6 @@ class Trainer:
             pol = lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))  # noqa: E731
         else:
             pol = self.policy(explore=True)
-        from trainer.rollout import run_episodes
-
         e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), pol)
         for i in range(len(e.length)):
             self.buffer.add_episode(*e.episode(i))
