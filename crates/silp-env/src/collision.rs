@@ -90,6 +90,12 @@ fn to_pose(iso: &Isometry3<f64>) -> Pose {
     Pose::from(*iso)
 }
 
+/// parry's exact test; an unsupported pair counts as touching (never happens for the
+/// capsule/cuboid/half-space pairs used here).
+fn touches(p1: &Pose, g1: &dyn parry3d_f64::shape::Shape, p2: &Pose, g2: &dyn parry3d_f64::shape::Shape) -> bool {
+    intersection_test(p1, g1, p2, g2).map(|h| h.intersecting).unwrap_or(true)
+}
+
 fn pv(p: &Point3<f64>) -> PVector {
     PVector::new(p.x, p.y, p.z)
 }
@@ -161,8 +167,9 @@ impl ArmCollision {
     /// Fast check: the first contact of the arm at `active` with the table or `obstacle`.
     pub fn check(&self, active: &[f64; 3], obstacle: &Aabb) -> Contact {
         let frames = self.frames(active);
-        let ob_half = obstacle.half_extents();
-        let ob_c = obstacle.center();
+        let (ob_half, ob_c) = (obstacle.half_extents(), obstacle.center());
+        let ob_shape = Cuboid::new(PVector::new(ob_half[0], ob_half[1], ob_half[2]));
+        let ob_pose = Pose::translation(ob_c[0], ob_c[1], ob_c[2]);
         for (i, s) in self.shapes.iter().enumerate() {
             let f = &frames[s.link];
             match &s.shape {
@@ -176,17 +183,7 @@ impl ArmCollision {
                     if !(Aabb { min: lo, max: hi }).overlaps(obstacle) {
                         continue;
                     }
-                    let cap = Capsule::new(pv(&a), pv(&b), *r);
-                    let cub = Cuboid::new(PVector::new(ob_half[0], ob_half[1], ob_half[2]));
-                    let hit = intersection_test(
-                        &Pose::identity(),
-                        &cap,
-                        &Pose::translation(ob_c[0], ob_c[1], ob_c[2]),
-                        &cub,
-                    )
-                    .map(|h| h.intersecting)
-                    .unwrap_or(true);
-                    if hit {
+                    if touches(&Pose::identity(), &Capsule::new(pv(&a), pv(&b), *r), &ob_pose, &ob_shape) {
                         return Contact::Obstacle { shape: i };
                     }
                 }
@@ -209,17 +206,7 @@ impl ArmCollision {
                     if !bb.overlaps(obstacle) {
                         continue;
                     }
-                    let me = Cuboid::new(PVector::new(half.x, half.y, half.z));
-                    let cub = Cuboid::new(PVector::new(ob_half[0], ob_half[1], ob_half[2]));
-                    let hit = intersection_test(
-                        &to_pose(&pose),
-                        &me,
-                        &Pose::translation(ob_c[0], ob_c[1], ob_c[2]),
-                        &cub,
-                    )
-                    .map(|h| h.intersecting)
-                    .unwrap_or(true);
-                    if hit {
+                    if touches(&to_pose(&pose), &Cuboid::new(PVector::new(half.x, half.y, half.z)), &ob_pose, &ob_shape) {
                         return Contact::Obstacle { shape: i };
                     }
                 }
@@ -248,9 +235,7 @@ impl ArmCollision {
                     (to_pose(&(f * origin)), Box::new(Cuboid::new(PVector::new(half.x, half.y, half.z))))
                 }
             };
-            let hit = |p2: &Pose, g2: &dyn parry3d_f64::shape::Shape| {
-                intersection_test(&pose, shape.as_ref(), p2, g2).map(|h| h.intersecting).unwrap_or(true)
-            };
+            let hit = |p2: &Pose, g2: &dyn parry3d_f64::shape::Shape| touches(&pose, shape.as_ref(), p2, g2);
             if s.table && hit(&table_pose, &table) {
                 return Contact::Table { shape: i };
             }
