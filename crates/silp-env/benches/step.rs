@@ -9,18 +9,30 @@ use rand_chacha::ChaCha8Rng;
 use silp_env::{EnvConfig, Episode, ReachEnv, TaskId, TaskSampler};
 
 fn episodes(n: usize) -> (Vec<Episode>, silp_env::ArmCollision) {
-    let arm = EnvConfig::default().build_arm().unwrap_or_else(|e| panic!("{e}"));
+    let arm = EnvConfig::default()
+        .build_arm()
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut s = TaskSampler::new(TaskId::Task2, 0.05);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    ((0..n).map(|_| s.sample(&mut rng, &arm).unwrap_or_else(|e| panic!("{e}"))).collect(), arm)
+    (
+        (0..n)
+            .map(|_| s.sample(&mut rng, &arm).unwrap_or_else(|e| panic!("{e}")))
+            .collect(),
+        arm,
+    )
 }
 
 fn bench(c: &mut Criterion) {
     let (eps, arm) = episodes(256);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let actions: Vec<[f64; 3]> = (0..4096).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0))).collect();
+    let actions: Vec<[f64; 3]> = (0..4096)
+        .map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0)))
+        .collect();
 
-    let cfg = EnvConfig { max_steps: u32::MAX, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        max_steps: u32::MAX,
+        ..EnvConfig::default()
+    };
     let mut env = ReachEnv::new(cfg, 0).unwrap_or_else(|e| panic!("{e}"));
     let (mut k, mut e) = (0usize, 0usize);
     env.reset_to(eps[0]).unwrap_or_else(|e| panic!("{e}"));
@@ -40,7 +52,10 @@ fn bench(c: &mut Criterion) {
     let joints: Vec<([f64; 3], usize)> = (0..4096)
         .map(|i| {
             let l = arm.robot().active_limits();
-            (std::array::from_fn(|j| rng.random_range(l[j].lower..=l[j].upper)), i % eps.len())
+            (
+                std::array::from_fn(|j| rng.random_range(l[j].lower..=l[j].upper)),
+                i % eps.len(),
+            )
         })
         .collect();
     let mut i = 0usize;
@@ -67,13 +82,23 @@ fn bench(c: &mut Criterion) {
         let n = arm.robot().link_names().len();
         b.iter(|| {
             i = (i + 1) & 4095;
-            arm.robot().fk_frames_into(&silp_kin::full_joints(&joints[i].0), &mut out[..n]);
+            arm.robot()
+                .fk_frames_into(&silp_kin::full_joints(&joints[i].0), &mut out[..n]);
             out[n - 1]
         })
     });
     let mut sampler = TaskSampler::new(TaskId::Task2, 0.05);
     c.bench_function("sample_task2_episode", |b| {
-        b.iter_batched(|| (), |_| sampler.sample(&mut rng, &arm).map(|e| e.goal[0]).unwrap_or(0.0), BatchSize::SmallInput)
+        b.iter_batched(
+            || (),
+            |_| {
+                sampler
+                    .sample(&mut rng, &arm)
+                    .map(|e| e.goal[0])
+                    .unwrap_or(0.0)
+            },
+            BatchSize::SmallInput,
+        )
     });
 }
 

@@ -9,7 +9,7 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::{Pose, Vector as PVector};
-use parry3d_f64::query::intersection_test;
+use parry3d_f64::query::{contact, intersection_test};
 use parry3d_f64::shape::{Capsule, Cuboid, HalfSpace};
 use silp_kin::{full_joints, LinkShape, RobotModel};
 
@@ -46,8 +46,15 @@ impl Contact {
 
 #[derive(Clone, Debug)]
 enum Shape {
-    Capsule { a: Point3<f64>, b: Point3<f64>, r: f64 },
-    Cuboid { origin: Isometry3<f64>, half: Vector3<f64> },
+    Capsule {
+        a: Point3<f64>,
+        b: Point3<f64>,
+        r: f64,
+    },
+    Cuboid {
+        origin: Isometry3<f64>,
+        half: Vector3<f64>,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -78,6 +85,23 @@ pub enum PlacedShape {
     },
 }
 
+/// An arm shape near the table or the obstacle (see [`ArmCollision::proximities`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Proximity {
+    /// Shape index (into [`ArmCollision::shape_names`]).
+    pub shape: usize,
+    /// Link frame the shape rides on.
+    pub link: usize,
+    /// `true` for the table, `false` for the obstacle box.
+    pub table: bool,
+    /// Signed distance (m): negative when penetrating.
+    pub distance: f64,
+    /// Witness point on the arm shape (world).
+    pub point: [f64; 3],
+    /// Unit normal pointing from the table/obstacle towards the arm.
+    pub normal: [f64; 3],
+}
+
 /// The arm's collision shapes, prepared for fast checks.
 #[derive(Clone, Debug)]
 pub struct ArmCollision {
@@ -92,8 +116,15 @@ fn to_pose(iso: &Isometry3<f64>) -> Pose {
 
 /// parry's exact test; an unsupported pair counts as touching (never happens for the
 /// capsule/cuboid/half-space pairs used here).
-fn touches(p1: &Pose, g1: &dyn parry3d_f64::shape::Shape, p2: &Pose, g2: &dyn parry3d_f64::shape::Shape) -> bool {
-    intersection_test(p1, g1, p2, g2).map(|h| h.intersecting).unwrap_or(true)
+fn touches(
+    p1: &Pose,
+    g1: &dyn parry3d_f64::shape::Shape,
+    p2: &Pose,
+    g2: &dyn parry3d_f64::shape::Shape,
+) -> bool {
+    intersection_test(p1, g1, p2, g2)
+        .map(|h| h.intersecting)
+        .unwrap_or(true)
 }
 
 fn pv(p: &Point3<f64>) -> PVector {
@@ -116,13 +147,28 @@ impl ArmCollision {
         for (i, c) in robot.colliders().iter().enumerate() {
             let table = !TABLE_EXEMPT_LINKS.contains(&c.link_name.as_str());
             let shape = match &c.shape {
-                LinkShape::Capsule { a, b, radius } => Shape::Capsule { a: *a, b: *b, r: *radius },
-                LinkShape::Cuboid { origin, half } => Shape::Cuboid { origin: *origin, half: *half },
+                LinkShape::Capsule { a, b, radius } => Shape::Capsule {
+                    a: *a,
+                    b: *b,
+                    r: *radius,
+                },
+                LinkShape::Cuboid { origin, half } => Shape::Cuboid {
+                    origin: *origin,
+                    half: *half,
+                },
             };
-            shapes.push(ShapeSpec { link: c.link, table, shape });
+            shapes.push(ShapeSpec {
+                link: c.link,
+                table,
+                shape,
+            });
             names.push(format!("{}#{}", c.link_name, i));
         }
-        Ok(Self { robot: robot.clone(), shapes, names })
+        Ok(Self {
+            robot: robot.clone(),
+            shapes,
+            names,
+        })
     }
 
     /// The robot model the shapes belong to.
@@ -138,7 +184,8 @@ impl ArmCollision {
     fn frames(&self, active: &[f64; 3]) -> [Isometry3<f64>; MAX_FRAMES] {
         let mut frames = [Isometry3::identity(); MAX_FRAMES];
         let n = self.robot.link_names().len();
-        self.robot.fk_frames_into(&full_joints(active), &mut frames[..n]);
+        self.robot
+            .fk_frames_into(&full_joints(active), &mut frames[..n]);
         frames
     }
 
@@ -150,11 +197,16 @@ impl ArmCollision {
             .map(|s| match &s.shape {
                 Shape::Capsule { a, b, r } => {
                     let (a, b) = (frames[s.link] * a, frames[s.link] * b);
-                    PlacedShape::Capsule { a: [a.x, a.y, a.z], b: [b.x, b.y, b.z], radius: *r }
+                    PlacedShape::Capsule {
+                        a: [a.x, a.y, a.z],
+                        b: [b.x, b.y, b.z],
+                        radius: *r,
+                    }
                 }
-                Shape::Cuboid { origin, half } => {
-                    PlacedShape::Cuboid { pose: frames[s.link] * origin, half: [half.x, half.y, half.z] }
-                }
+                Shape::Cuboid { origin, half } => PlacedShape::Cuboid {
+                    pose: frames[s.link] * origin,
+                    half: [half.x, half.y, half.z],
+                },
             })
             .collect()
     }
@@ -183,7 +235,12 @@ impl ArmCollision {
                     if !(Aabb { min: lo, max: hi }).overlaps(obstacle) {
                         continue;
                     }
-                    if touches(&Pose::identity(), &Capsule::new(pv(&a), pv(&b), *r), &ob_pose, &ob_shape) {
+                    if touches(
+                        &Pose::identity(),
+                        &Capsule::new(pv(&a), pv(&b), *r),
+                        &ob_pose,
+                        &ob_shape,
+                    ) {
                         return Contact::Obstacle { shape: i };
                     }
                 }
@@ -206,13 +263,120 @@ impl ArmCollision {
                     if !bb.overlaps(obstacle) {
                         continue;
                     }
-                    if touches(&to_pose(&pose), &Cuboid::new(PVector::new(half.x, half.y, half.z)), &ob_pose, &ob_shape) {
+                    if touches(
+                        &to_pose(&pose),
+                        &Cuboid::new(PVector::new(half.x, half.y, half.z)),
+                        &ob_pose,
+                        &ob_shape,
+                    ) {
                         return Contact::Obstacle { shape: i };
                     }
                 }
             }
         }
         Contact::Free
+    }
+
+    /// Every arm shape whose signed distance to the obstacle or the table is below
+    /// `within` (m), with parry's witness points and normals (`query::contact`).
+    pub fn proximities(&self, active: &[f64; 3], obstacle: &Aabb, within: f64) -> Vec<Proximity> {
+        let frames = self.frames(active);
+        let (h, c) = (obstacle.half_extents(), obstacle.center());
+        let ob = Cuboid::new(PVector::new(h[0], h[1], h[2]));
+        let ob_pose = Pose::translation(c[0], c[1], c[2]);
+        let grown = Aabb {
+            min: std::array::from_fn(|k| obstacle.min[k] - within),
+            max: std::array::from_fn(|k| obstacle.max[k] + within),
+        };
+        let table = HalfSpace::new(PVector::Z);
+        let mut out = Vec::new();
+        for (i, s) in self.shapes.iter().enumerate() {
+            let f = &frames[s.link];
+            let (pose, shape, bb): (Pose, Box<dyn parry3d_f64::shape::Shape>, Aabb) = match &s.shape
+            {
+                Shape::Capsule { a, b, r } => {
+                    let (a, b) = (f * a, f * b);
+                    let bb = Aabb {
+                        min: [a.x.min(b.x) - r, a.y.min(b.y) - r, a.z.min(b.z) - r],
+                        max: [a.x.max(b.x) + r, a.y.max(b.y) + r, a.z.max(b.z) + r],
+                    };
+                    (
+                        Pose::identity(),
+                        Box::new(Capsule::new(pv(&a), pv(&b), *r)),
+                        bb,
+                    )
+                }
+                Shape::Cuboid { origin, half } => {
+                    let pose = f * origin;
+                    let m = pose.rotation.to_rotation_matrix();
+                    let ext: [f64; 3] = std::array::from_fn(|row| {
+                        (0..3)
+                            .map(|col| m.matrix()[(row, col)].abs() * half[col])
+                            .sum()
+                    });
+                    let t = pose.translation.vector;
+                    let bb = Aabb {
+                        min: [t.x - ext[0], t.y - ext[1], t.z - ext[2]],
+                        max: [t.x + ext[0], t.y + ext[1], t.z + ext[2]],
+                    };
+                    (
+                        to_pose(&pose),
+                        Box::new(Cuboid::new(PVector::new(half.x, half.y, half.z))),
+                        bb,
+                    )
+                }
+            };
+            let mut near =
+                |other_pose: &Pose, other: &dyn parry3d_f64::shape::Shape, is_table: bool| {
+                    if let Ok(Some(k)) = contact(&pose, shape.as_ref(), other_pose, other, within) {
+                        out.push(Proximity {
+                            shape: i,
+                            link: s.link,
+                            table: is_table,
+                            distance: k.dist,
+                            point: [k.point1.x, k.point1.y, k.point1.z],
+                            normal: [k.normal2.x, k.normal2.y, k.normal2.z],
+                        });
+                    }
+                };
+            if s.table && bb.min[2] < within {
+                near(&Pose::identity(), &table, true);
+            }
+            if bb.overlaps(&grown) {
+                near(&ob_pose, &ob, false);
+            }
+        }
+        out
+    }
+
+    /// `J[i][k] = ∂p_i/∂j_k` for points fixed to link frames (world coordinates at
+    /// `active`), by central differences of the chain FK (step 1e-6 rad; error ~1e-9).
+    /// The gripper-down wrist follows the active joints, so its coupling is included.
+    pub fn point_jacobians(
+        &self,
+        active: &[f64; 3],
+        points: &[(usize, [f64; 3])],
+    ) -> Vec<[[f64; 3]; 3]> {
+        const H: f64 = 1e-6;
+        let frames = self.frames(active);
+        let local: Vec<Point3<f64>> = points
+            .iter()
+            .map(|(link, p)| frames[*link].inverse_transform_point(&Point3::new(p[0], p[1], p[2])))
+            .collect();
+        let mut jac = vec![[[0.0; 3]; 3]; points.len()];
+        for k in 0..3 {
+            let (mut hi, mut lo) = (*active, *active);
+            hi[k] += H;
+            lo[k] -= H;
+            let (fh, fl) = (self.frames(&hi), self.frames(&lo));
+            for (n, ((link, _), pl)) in points.iter().zip(&local).enumerate() {
+                let d = (fh[*link] * pl - fl[*link] * pl) / (2.0 * H);
+                for i in 0..3 {
+                    jac[n][i][k] = d[i];
+                }
+            }
+        }
+        jac
     }
 
     /// Reference check: parry's generic `intersection_test` of every arm shape against
@@ -228,14 +392,18 @@ impl ArmCollision {
         for (i, s) in self.shapes.iter().enumerate() {
             let f = &frames[s.link];
             let (pose, shape): (Pose, Box<dyn parry3d_f64::shape::Shape>) = match &s.shape {
-                Shape::Capsule { a, b, r } => {
-                    (Pose::identity(), Box::new(Capsule::new(pv(&(f * a)), pv(&(f * b)), *r)))
-                }
-                Shape::Cuboid { origin, half } => {
-                    (to_pose(&(f * origin)), Box::new(Cuboid::new(PVector::new(half.x, half.y, half.z))))
-                }
+                Shape::Capsule { a, b, r } => (
+                    Pose::identity(),
+                    Box::new(Capsule::new(pv(&(f * a)), pv(&(f * b)), *r)),
+                ),
+                Shape::Cuboid { origin, half } => (
+                    to_pose(&(f * origin)),
+                    Box::new(Cuboid::new(PVector::new(half.x, half.y, half.z))),
+                ),
             };
-            let hit = |p2: &Pose, g2: &dyn parry3d_f64::shape::Shape| touches(&pose, shape.as_ref(), p2, g2);
+            let hit = |p2: &Pose, g2: &dyn parry3d_f64::shape::Shape| {
+                touches(&pose, shape.as_ref(), p2, g2)
+            };
             if s.table && hit(&table_pose, &table) {
                 return Contact::Table { shape: i };
             }

@@ -18,6 +18,7 @@ use silp_kin::{RobotModel, STATE_DIM};
 use crate::collision::ArmCollision;
 use crate::error::{EnvError, Result};
 use crate::reward::RewardConfig;
+use crate::safety_filter::{Filtered, SafetyFilter, SafetyFilterConfig};
 use crate::task::{Episode, SamplerStats, TaskId, TaskSampler};
 use crate::workspace::{Aabb, WORKSPACE};
 
@@ -51,6 +52,8 @@ pub struct EnvConfig {
     pub tool_length: Option<f64>,
     /// A URDF to load instead of the shipped one.
     pub urdf: Option<std::path::PathBuf>,
+    /// Pass every action through the QP safety filter first (`None`: off, the paper's env).
+    pub safety_filter: Option<SafetyFilterConfig>,
 }
 
 impl Default for EnvConfig {
@@ -64,6 +67,7 @@ impl Default for EnvConfig {
             recovery_tries: 100,
             tool_length: None,
             urdf: None,
+            safety_filter: None,
         }
     }
 }
@@ -71,7 +75,13 @@ impl Default for EnvConfig {
 impl EnvConfig {
     /// Checks every value; errors name the setting.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field, value: String, reason| Err(EnvError::InvalidConfig { field, value, reason });
+        let bad = |field, value: String, reason| {
+            Err(EnvError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
         if self.max_steps == 0 {
             return bad("max_steps", "0".into(), "must be at least 1");
         }
@@ -81,6 +91,9 @@ impl EnvConfig {
             if !(t.is_finite() && t > 0.0) {
                 return bad("tool_length", t.to_string(), "must be positive and finite");
             }
+        }
+        if let Some(f) = &self.safety_filter {
+            f.validate()?;
         }
         Ok(())
     }
@@ -116,6 +129,8 @@ pub struct StepInfo {
     pub clipped: bool,
     /// After a collision: the random action executed to continue, if one was found.
     pub recovery_action: Option<[f64; 3]>,
+    /// With the safety filter on: what it did (its `action` is the one executed).
+    pub filter: Option<Filtered>,
 }
 
 /// A single reaching environment with its own seeded random stream.
@@ -206,17 +221,28 @@ impl ReachEnv {
     /// leaves the workspace, or if any number is non-finite.
     pub fn reset_to(&mut self, ep: Episode) -> Result<()> {
         self.robot().check_active(&ep.start_joints)?;
-        let finite = ep.goal.iter().chain(ep.obstacle.min.iter()).chain(ep.obstacle.max.iter()).all(|v| v.is_finite());
+        let finite = ep
+            .goal
+            .iter()
+            .chain(ep.obstacle.min.iter())
+            .chain(ep.obstacle.max.iter())
+            .all(|v| v.is_finite());
         if !finite {
-            return Err(EnvError::InvalidState { reason: format!("non-finite goal or obstacle in {ep:?}") });
+            return Err(EnvError::InvalidState {
+                reason: format!("non-finite goal or obstacle in {ep:?}"),
+            });
         }
         let ee = self.robot().tcp_position(&ep.start_joints);
         if !self.cfg.workspace.contains(&ee) {
-            return Err(EnvError::InvalidState { reason: format!("start TCP {ee:?} is outside the workspace") });
+            return Err(EnvError::InvalidState {
+                reason: format!("start TCP {ee:?} is outside the workspace"),
+            });
         }
         let c = self.arm.check(&ep.start_joints, &ep.obstacle);
         if c.is_collision() {
-            return Err(EnvError::InvalidState { reason: format!("start configuration collides: {c:?}") });
+            return Err(EnvError::InvalidState {
+                reason: format!("start configuration collides: {c:?}"),
+            });
         }
         self.start(Episode { start_ee: ee, ..ep });
         Ok(())
@@ -250,14 +276,26 @@ impl ReachEnv {
     /// Checks an action and returns it clipped per the action mode.
     pub fn check_action(&self, a: &[f64], env: usize) -> Result<([f64; 3], bool)> {
         if a.len() != 3 {
-            return Err(EnvError::WrongLength { what: "action", expected: 3, got: a.len() });
+            return Err(EnvError::WrongLength {
+                what: "action",
+                expected: 3,
+                got: a.len(),
+            });
         }
         if let Some(index) = a.iter().position(|v| !v.is_finite()) {
-            return Err(EnvError::NonFiniteAction { env, index, value: a[index] });
+            return Err(EnvError::NonFiniteAction {
+                env,
+                index,
+                value: a[index],
+            });
         }
         if let Some(index) = a.iter().position(|v| v.abs() > 1.0) {
             if self.cfg.action_mode == ActionMode::Strict {
-                return Err(EnvError::ActionOutOfBounds { env, index, value: a[index] });
+                return Err(EnvError::ActionOutOfBounds {
+                    env,
+                    index,
+                    value: a[index],
+                });
             }
             return Ok((std::array::from_fn(|k| a[k].clamp(-1.0, 1.0)), true));
         }
@@ -285,8 +323,23 @@ impl ReachEnv {
         let Some(ep) = self.episode.filter(|_| !self.done) else {
             return Err(EnvError::NeedsReset);
         };
-        let mut info = StepInfo { clipped, ..StepInfo::default() };
-        let next = self.robot().step_joints(&self.joints, a);
+        let mut info = StepInfo {
+            clipped,
+            ..StepInfo::default()
+        };
+        let mut a = *a;
+        if let Some(cfg) = self.cfg.safety_filter {
+            let f = SafetyFilter { cfg }.filter(
+                &self.arm,
+                &self.joints,
+                &a,
+                &ep.obstacle,
+                &self.cfg.workspace,
+            )?;
+            a = f.action;
+            info.filter = Some(f);
+        }
+        let next = self.robot().step_joints(&self.joints, &a);
         self.t += 1;
         match self.valid(&next, &ep.obstacle) {
             Some(ee) => {

@@ -28,7 +28,9 @@ pub enum EnvError {
         value: f64,
     },
     /// An action entry lies outside `[−1, 1]` while the env is in strict mode.
-    #[error("action of env {env} has entry [{index}] = {value} outside [-1, 1] (strict action mode)")]
+    #[error(
+        "action of env {env} has entry [{index}] = {value} outside [-1, 1] (strict action mode)"
+    )]
     ActionOutOfBounds {
         /// Environment index in a batch.
         env: usize,
@@ -81,6 +83,30 @@ pub enum EnvError {
         path: String,
         /// The underlying error.
         message: String,
+    },
+    /// A policy file does not exist or cannot be read.
+    #[error("cannot read policy {path}: {message}")]
+    PolicyNotFound {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The I/O error.
+        message: String,
+    },
+    /// A policy file is not an actor `silp-train` wrote (wrong names, shapes, dtype, metadata).
+    #[error("policy {path}: {reason}")]
+    PolicyFormat {
+        /// The file.
+        path: String,
+        /// The tensor at fault, if one is.
+        tensor: Option<String>,
+        /// What is wrong, with the shape expected.
+        reason: String,
+    },
+    /// The safety filter's QP solver failed (not an infeasible QP, which has a fallback).
+    #[error("safety filter: {reason}")]
+    SafetyFilter {
+        /// The solver status or error.
+        reason: String,
     },
 }
 

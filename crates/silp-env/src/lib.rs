@@ -16,23 +16,32 @@
 //! ```
 
 mod collision;
+mod dense;
 mod env;
 mod error;
 pub mod mcap_log;
+mod policy;
 mod rapier_world;
 mod reward;
+mod safety_filter;
 mod task;
 mod vec_env;
 mod workspace;
 
-pub use collision::{ArmCollision, Contact, PlacedShape, MAX_FRAMES, TABLE_EXEMPT_LINKS};
+pub use collision::{
+    ArmCollision, Contact, PlacedShape, Proximity, MAX_FRAMES, TABLE_EXEMPT_LINKS,
+};
 pub use env::{ActionMode, EnvConfig, ReachEnv, StepInfo};
 pub use error::{EnvError, Result};
+pub use policy::NativePolicy;
 pub use rapier_world::RapierScene;
 pub use reward::{distance, RewardConfig};
+pub use safety_filter::{
+    ConstraintKind, FilterOutcome, Filtered, LinearConstraint, SafetyFilter, SafetyFilterConfig,
+};
 pub use task::{
-    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, TASK1_GOAL, TASK1_OBSTACLE_XY,
-    TASK1_START, TASK_NAMES,
+    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, TASK1_GOAL,
+    TASK1_OBSTACLE_XY, TASK1_START, TASK_NAMES,
 };
 pub use vec_env::{split_seed, StepBuffers, VecEnv};
 pub use workspace::{Aabb, WORKSPACE};

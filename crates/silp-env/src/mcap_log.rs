@@ -163,7 +163,10 @@ impl std::fmt::Debug for McapRolloutWriter {
 }
 
 fn output_error(path: &str, message: impl std::fmt::Display) -> EnvError {
-    EnvError::Output { path: path.to_string(), message: message.to_string() }
+    EnvError::Output {
+        path: path.to_string(),
+        message: message.to_string(),
+    }
 }
 
 impl McapRolloutWriter {
@@ -174,13 +177,23 @@ impl McapRolloutWriter {
         let path = path_ref.display().to_string();
         let file = File::create(path_ref).map_err(|e| output_error(&path, e))?;
         let options = mcap::WriteOptions::new()
-            .library(format!("silp-env/{} {}", env!("CARGO_PKG_VERSION"), mcap::LIBRARY_IDENTIFIER))
+            .library(format!(
+                "silp-env/{} {}",
+                env!("CARGO_PKG_VERSION"),
+                mcap::LIBRARY_IDENTIFIER
+            ))
             .compression_threads(0);
-        let mut writer = options.create(BufWriter::new(file)).map_err(|e| output_error(&path, e))?;
+        let mut writer = options
+            .create(BufWriter::new(file))
+            .map_err(|e| output_error(&path, e))?;
         let mut channel = |topic: &str, name: &str, schema: Value| -> Result<u16> {
             let data = serde_json::to_vec(&schema).map_err(|e| output_error(&path, e))?;
-            let schema_id = writer.add_schema(name, SCHEMA_ENCODING, &data).map_err(|e| output_error(&path, e))?;
-            writer.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new()).map_err(|e| output_error(&path, e))
+            let schema_id = writer
+                .add_schema(name, SCHEMA_ENCODING, &data)
+                .map_err(|e| output_error(&path, e))?;
+            writer
+                .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
+                .map_err(|e| output_error(&path, e))
         };
         let ids = Ids {
             scene: channel(CHANNELS[0].0, CHANNELS[0].1, schema::scene_update())?,
@@ -215,9 +228,15 @@ impl McapRolloutWriter {
 
     /// Writes an MCAP metadata record `name` with string `entries` (e.g. task and seed).
     pub fn write_metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<()> {
-        let writer = self.writer.as_mut().ok_or_else(|| output_error(&self.path, "the writer is finished"))?;
+        let writer = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| output_error(&self.path, "the writer is finished"))?;
         writer
-            .write_metadata(&Metadata { name: name.to_string(), metadata: entries.clone() })
+            .write_metadata(&Metadata {
+                name: name.to_string(),
+                metadata: entries.clone(),
+            })
             .map_err(|e| output_error(&self.path, e))
     }
 
@@ -225,18 +244,30 @@ impl McapRolloutWriter {
     /// returns the episode's index (0, 1, ...). An episode still open is closed first,
     /// as by [`Self::end_episode`]. Errors if `env` was never reset.
     pub fn begin_episode(&mut self, env: &ReachEnv) -> Result<u64> {
-        let ep = *env.episode().ok_or_else(|| output_error(&self.path, "begin_episode: the env was never reset"))?;
+        let ep = *env
+            .episode()
+            .ok_or_else(|| output_error(&self.path, "begin_episode: the env was never reset"))?;
         self.end_episode()?;
         let tick = self.tick.map_or(0, |t| t + 1);
         let index = self.next_episode;
         let cfg = env.config();
         let metadata = vec![
-            KeyValue { key: "task", value: cfg.task.to_string() },
-            KeyValue { key: "episode", value: index.to_string() },
+            KeyValue {
+                key: "task",
+                value: cfg.task.to_string(),
+            },
+            KeyValue {
+                key: "episode",
+                value: index.to_string(),
+            },
         ];
         let ws = &cfg.workspace;
         let table = Aabb {
-            min: [ws.min[0] - TABLE_MARGIN, ws.min[1] - TABLE_MARGIN, -TABLE_THICKNESS],
+            min: [
+                ws.min[0] - TABLE_MARGIN,
+                ws.min[1] - TABLE_MARGIN,
+                -TABLE_THICKNESS,
+            ],
             max: [ws.max[0] + TABLE_MARGIN, ws.max[1] + TABLE_MARGIN, 0.0],
         };
         let goal_d = 2.0 * cfg.reward.success_radius;
@@ -250,16 +281,48 @@ impl McapRolloutWriter {
         let update = SceneUpdate {
             deletions: [],
             entities: vec![
-                entity("table", vec![Primitive::aabb(&table, TABLE_COLOR)], vec![], vec![]),
-                entity("obstacle", vec![Primitive::aabb(&ep.obstacle, OBSTACLE_COLOR)], vec![], vec![]),
-                entity("goal", vec![], vec![Primitive::sphere(&ep.goal, goal_d, GOAL_COLOR)], vec![]),
-                entity("start", vec![], vec![Primitive::sphere(&ep.start_ee, START_DIAMETER, START_COLOR)], vec![]),
-                entity("workspace", vec![], vec![], vec![Line::box_edges(ws, WORKSPACE_COLOR)]),
+                entity(
+                    "table",
+                    vec![Primitive::aabb(&table, TABLE_COLOR)],
+                    vec![],
+                    vec![],
+                ),
+                entity(
+                    "obstacle",
+                    vec![Primitive::aabb(&ep.obstacle, OBSTACLE_COLOR)],
+                    vec![],
+                    vec![],
+                ),
+                entity(
+                    "goal",
+                    vec![],
+                    vec![Primitive::sphere(&ep.goal, goal_d, GOAL_COLOR)],
+                    vec![],
+                ),
+                entity(
+                    "start",
+                    vec![],
+                    vec![Primitive::sphere(&ep.start_ee, START_DIAMETER, START_COLOR)],
+                    vec![],
+                ),
+                entity(
+                    "workspace",
+                    vec![],
+                    vec![],
+                    vec![Line::box_edges(ws, WORKSPACE_COLOR)],
+                ),
             ],
         };
         self.emit(self.ids.scene, tick, &update)?;
         self.next_episode += 1;
-        self.open = Some(OpenEpisode { index, steps: 0, collisions: 0, ret: 0.0, success: false, goal: ep.goal });
+        self.open = Some(OpenEpisode {
+            index,
+            steps: 0,
+            collisions: 0,
+            ret: 0.0,
+            success: false,
+            goal: ep.goal,
+        });
         Ok(index)
     }
 
@@ -268,8 +331,9 @@ impl McapRolloutWriter {
     /// `/arm`, `/ee`, `/joint_states` and `/step`; when `info` ends the episode
     /// (terminated or truncated) also `/episode`. Errors if no episode is open.
     pub fn log_step(&mut self, env: &ReachEnv, action: &[f64; 3], info: &StepInfo) -> Result<()> {
-        let mut open =
-            self.open.ok_or_else(|| output_error(&self.path, "log_step: no open episode (call begin_episode)"))?;
+        let mut open = self.open.ok_or_else(|| {
+            output_error(&self.path, "log_step: no open episode (call begin_episode)")
+        })?;
         let tick = self.tick.map_or(0, |t| t + 1);
         let joints = env.joints();
         let ee = env.ee();
@@ -279,7 +343,11 @@ impl McapRolloutWriter {
         open.ret += info.reward;
         open.success = info.success;
 
-        let color = if info.collided { ARM_COLLIDED_COLOR } else { ARM_COLOR };
+        let color = if info.collided {
+            ARM_COLLIDED_COLOR
+        } else {
+            ARM_COLOR
+        };
         let mut arm = Entity::new(tick, "arm");
         for shape in env.arm().placed_shapes(&joints) {
             match shape {
@@ -294,15 +362,32 @@ impl McapRolloutWriter {
                 }
             }
         }
-        self.emit(self.ids.arm, tick, &SceneUpdate { deletions: [], entities: vec![arm] })?;
+        self.emit(
+            self.ids.arm,
+            tick,
+            &SceneUpdate {
+                deletions: [],
+                entities: vec![arm],
+            },
+        )?;
 
         let robot = env.robot();
         let frames = robot.fk_frames(&q6);
-        let rot = frames.get(robot.tcp_index()).map_or_else(gripper_down, |f| f.rotation);
-        let pose = PoseInFrame { timestamp: Time::at(tick), frame_id: FRAME_ID, pose: Pose::new(&ee, &rot) };
+        let rot = frames
+            .get(robot.tcp_index())
+            .map_or_else(gripper_down, |f| f.rotation);
+        let pose = PoseInFrame {
+            timestamp: Time::at(tick),
+            frame_id: FRAME_ID,
+            pose: Pose::new(&ee, &rot),
+        };
         self.emit(self.ids.ee, tick, &pose)?;
 
-        let js = JointState { timestamp: Time::at(tick), name: robot.joint_names(), position: q6 };
+        let js = JointState {
+            timestamp: Time::at(tick),
+            name: robot.joint_names(),
+            position: q6,
+        };
         self.emit(self.ids.joints, tick, &js)?;
 
         let step = StepRecord {
@@ -331,7 +416,9 @@ impl McapRolloutWriter {
     /// step. Does nothing when no episode is open (e.g. [`Self::log_step`] already closed
     /// it). Use it to stop an episode early.
     pub fn end_episode(&mut self) -> Result<()> {
-        let Some(open) = self.open.take() else { return Ok(()) };
+        let Some(open) = self.open.take() else {
+            return Ok(());
+        };
         let tick = self.tick.unwrap_or(0);
         let record = EpisodeRecord {
             episode: open.index,
@@ -350,9 +437,15 @@ impl McapRolloutWriter {
     /// file. Returns what was written.
     pub fn finish(mut self) -> Result<RolloutStats> {
         self.end_episode()?;
-        let mut writer = self.writer.take().ok_or_else(|| output_error(&self.path, "the writer is finished"))?;
+        let mut writer = self
+            .writer
+            .take()
+            .ok_or_else(|| output_error(&self.path, "the writer is finished"))?;
         writer.finish().map_err(|e| output_error(&self.path, e))?;
-        let file = writer.into_inner().into_inner().map_err(|e| output_error(&self.path, e.error()))?;
+        let file = writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| output_error(&self.path, e.error()))?;
         file.sync_all().map_err(|e| output_error(&self.path, e))?;
         log::debug!("mcap rollout: closed {} ({:?})", self.path, self.stats);
         Ok(self.stats)
@@ -361,10 +454,20 @@ impl McapRolloutWriter {
     /// Writes `msg` as JSON on `channel` at `tick` and advances the clock to it.
     fn emit(&mut self, channel: u16, tick: u64, msg: &impl Serialize) -> Result<()> {
         let data = serde_json::to_vec(msg).map_err(|e| output_error(&self.path, e))?;
-        let writer = self.writer.as_mut().ok_or_else(|| output_error(&self.path, "the writer is finished"))?;
+        let writer = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| output_error(&self.path, "the writer is finished"))?;
         let time = tick.saturating_mul(TICK_NS);
-        let header = MessageHeader { channel_id: channel, sequence: self.sequence, log_time: time, publish_time: time };
-        writer.write_to_known_channel(&header, &data).map_err(|e| output_error(&self.path, e))?;
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: self.sequence,
+            log_time: time,
+            publish_time: time,
+        };
+        writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| output_error(&self.path, e))?;
         self.sequence = self.sequence.wrapping_add(1);
         self.tick = Some(tick);
         self.stats.messages += 1;
@@ -372,14 +475,49 @@ impl McapRolloutWriter {
     }
 }
 
-const TABLE_COLOR: Color = Color { r: 0.55, g: 0.45, b: 0.35, a: 1.0 };
-const OBSTACLE_COLOR: Color = Color { r: 0.2, g: 0.4, b: 0.9, a: 0.9 };
-const GOAL_COLOR: Color = Color { r: 0.1, g: 0.9, b: 0.2, a: 0.6 };
-const START_COLOR: Color = Color { r: 1.0, g: 0.85, b: 0.1, a: 0.9 };
+const TABLE_COLOR: Color = Color {
+    r: 0.55,
+    g: 0.45,
+    b: 0.35,
+    a: 1.0,
+};
+const OBSTACLE_COLOR: Color = Color {
+    r: 0.2,
+    g: 0.4,
+    b: 0.9,
+    a: 0.9,
+};
+const GOAL_COLOR: Color = Color {
+    r: 0.1,
+    g: 0.9,
+    b: 0.2,
+    a: 0.6,
+};
+const START_COLOR: Color = Color {
+    r: 1.0,
+    g: 0.85,
+    b: 0.1,
+    a: 0.9,
+};
 const START_DIAMETER: f64 = 0.03;
-const WORKSPACE_COLOR: Color = Color { r: 0.6, g: 0.6, b: 0.6, a: 1.0 };
-const ARM_COLOR: Color = Color { r: 0.95, g: 0.6, b: 0.1, a: 0.85 };
-const ARM_COLLIDED_COLOR: Color = Color { r: 0.9, g: 0.15, b: 0.1, a: 0.9 };
+const WORKSPACE_COLOR: Color = Color {
+    r: 0.6,
+    g: 0.6,
+    b: 0.6,
+    a: 1.0,
+};
+const ARM_COLOR: Color = Color {
+    r: 0.95,
+    g: 0.6,
+    b: 0.1,
+    a: 0.85,
+};
+const ARM_COLLIDED_COLOR: Color = Color {
+    r: 0.9,
+    g: 0.15,
+    b: 0.1,
+    a: 0.9,
+};
 
 /// The TCP orientation with the gripper down and no yaw: 180° about x (z ↦ −z).
 fn gripper_down() -> UnitQuaternion<f64> {
@@ -399,7 +537,10 @@ struct Time {
 impl Time {
     fn at(tick: u64) -> Self {
         let ns = tick.saturating_mul(TICK_NS);
-        Self { sec: ns / 1_000_000_000, nsec: ns % 1_000_000_000 }
+        Self {
+            sec: ns / 1_000_000_000,
+            nsec: ns % 1_000_000_000,
+        }
     }
 }
 
@@ -413,7 +554,11 @@ struct Vec3 {
 
 impl From<&[f64; 3]> for Vec3 {
     fn from(v: &[f64; 3]) -> Self {
-        Self { x: v[0], y: v[1], z: v[2] }
+        Self {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+        }
     }
 }
 
@@ -436,7 +581,15 @@ struct Pose {
 impl Pose {
     fn new(p: &[f64; 3], q: &UnitQuaternion<f64>) -> Self {
         let c = q.coords; // (i, j, k, w)
-        Self { position: Vec3::from(p), orientation: Quat { x: c[0], y: c[1], z: c[2], w: c[3] } }
+        Self {
+            position: Vec3::from(p),
+            orientation: Quat {
+                x: c[0],
+                y: c[1],
+                z: c[2],
+                w: c[3],
+            },
+        }
     }
     fn at(p: &[f64; 3]) -> Self {
         Self::new(p, &UnitQuaternion::identity())
@@ -464,10 +617,18 @@ struct Primitive {
 impl Primitive {
     fn aabb(b: &Aabb, color: Color) -> Self {
         let size: [f64; 3] = std::array::from_fn(|k| b.max[k] - b.min[k]);
-        Self { pose: Pose::at(&b.center()), size: Vec3::from(&size), color }
+        Self {
+            pose: Pose::at(&b.center()),
+            size: Vec3::from(&size),
+            color,
+        }
     }
     fn sphere(c: &[f64; 3], diameter: f64, color: Color) -> Self {
-        Self { pose: Pose::at(c), size: Vec3::from(&[diameter; 3]), color }
+        Self {
+            pose: Pose::at(c),
+            size: Vec3::from(&[diameter; 3]),
+            color,
+        }
     }
 }
 
@@ -499,8 +660,15 @@ struct Line {
 impl Line {
     /// The 12 edges of a box as a `LINE_LIST`.
     fn box_edges(b: &Aabb, color: Color) -> Self {
-        let corner =
-            |i: usize| -> [f64; 3] { std::array::from_fn(|k| if (i >> k) & 1 == 1 { b.max[k] } else { b.min[k] }) };
+        let corner = |i: usize| -> [f64; 3] {
+            std::array::from_fn(|k| {
+                if (i >> k) & 1 == 1 {
+                    b.max[k]
+                } else {
+                    b.min[k]
+                }
+            })
+        };
         let mut points = Vec::with_capacity(24);
         for i in 0..8usize {
             for k in 0..3 {
@@ -589,7 +757,11 @@ impl Entity {
         let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (a[k] + b[k]));
         self.cylinders.push(Cylinder {
             pose: Pose::new(&mid, &q),
-            size: Vec3 { x: 2.0 * r, y: 2.0 * r, z: len },
+            size: Vec3 {
+                x: 2.0 * r,
+                y: 2.0 * r,
+                z: len,
+            },
             bottom_scale: 1.0,
             top_scale: 1.0,
             color,
@@ -657,7 +829,10 @@ mod schema {
     }
 
     fn object(title: &str, desc: &str, props: Value) -> Value {
-        let required: Vec<String> = props.as_object().map(|m| m.keys().cloned().collect()).unwrap_or_default();
+        let required: Vec<String> = props
+            .as_object()
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default();
         json!({"title": title, "description": desc, "type": "object", "properties": props, "required": required})
     }
 
@@ -798,8 +973,7 @@ mod schema {
     }
 
     fn entity() -> Value {
-        let unused =
-            |what: &str| json!({"type": "array", "description": format!("{what} (always empty in silp rollouts)")});
+        let unused = |what: &str| json!({"type": "array", "description": format!("{what} (always empty in silp rollouts)")});
         object(
             "foxglove.SceneEntity",
             "A visual element in a 3D scene. An entity may be composed of multiple primitives which all share the same frame of reference.",

@@ -38,7 +38,11 @@ impl RapierScene {
         let all = ActiveCollisionTypes::all();
         let table = colliders.insert(
             ColliderBuilder::new(SharedShape::halfspace(Vector::Z))
-                .collision_groups(InteractionGroups::new(TABLE, ARM_TABLE, InteractionTestMode::And))
+                .collision_groups(InteractionGroups::new(
+                    TABLE,
+                    ARM_TABLE,
+                    InteractionTestMode::And,
+                ))
                 .active_collision_types(all),
         );
         let obstacle_h = colliders.insert(Self::obstacle_builder(obstacle));
@@ -55,14 +59,23 @@ impl RapierScene {
                     ColliderBuilder::cuboid(half[0], half[1], half[2]).position(Pose::from(*pose))
                 }
             };
-            let (member, filter) =
-                if table_checked { (ARM | ARM_TABLE, OBSTACLE | TABLE) } else { (ARM, OBSTACLE) };
-            arm_handles.push(colliders.insert(
-                builder
-                    .sensor(true)
-                    .active_collision_types(all)
-                    .collision_groups(InteractionGroups::new(member, filter, InteractionTestMode::And)),
-            ));
+            let (member, filter) = if table_checked {
+                (ARM | ARM_TABLE, OBSTACLE | TABLE)
+            } else {
+                (ARM, OBSTACLE)
+            };
+            arm_handles.push(
+                colliders.insert(
+                    builder
+                        .sensor(true)
+                        .active_collision_types(all)
+                        .collision_groups(InteractionGroups::new(
+                            member,
+                            filter,
+                            InteractionTestMode::And,
+                        )),
+                ),
+            );
         }
         Self {
             arm: arm.clone(),
@@ -83,7 +96,11 @@ impl RapierScene {
         let c = ob.center();
         ColliderBuilder::cuboid(h[0], h[1], h[2])
             .translation(Vector::new(c[0], c[1], c[2]))
-            .collision_groups(InteractionGroups::new(OBSTACLE, ARM, InteractionTestMode::And))
+            .collision_groups(InteractionGroups::new(
+                OBSTACLE,
+                ARM,
+                InteractionTestMode::And,
+            ))
             .active_collision_types(ActiveCollisionTypes::all())
     }
 
@@ -100,7 +117,9 @@ impl RapierScene {
     /// the table before the obstacle for the same shape, as the fast path does).
     pub fn check(&mut self, active: &[f64; 3]) -> Contact {
         for (h, shape) in self.arm_handles.iter().zip(self.arm.placed_shapes(active)) {
-            let Some(c) = self.colliders.get_mut(*h) else { continue };
+            let Some(c) = self.colliders.get_mut(*h) else {
+                continue;
+            };
             match shape {
                 PlacedShape::Capsule { a, b, radius } => {
                     c.set_shape(SharedShape::capsule(

@@ -13,7 +13,11 @@ pub struct RewardConfig {
 
 impl Default for RewardConfig {
     fn default() -> Self {
-        Self { success_radius: 0.05, collision: -10.0, success: 1.0 }
+        Self {
+            success_radius: 0.05,
+            collision: -10.0,
+            success: 1.0,
+        }
     }
 }
 
@@ -34,7 +38,11 @@ impl RewardConfig {
             });
         }
         if !(self.collision.is_finite() && self.success.is_finite()) {
-            return Err(crate::EnvError::InvalidConfig { field: "reward", value: format!("{self:?}"), reason: "rewards must be finite" });
+            return Err(crate::EnvError::InvalidConfig {
+                field: "reward",
+                value: format!("{self:?}"),
+                reason: "rewards must be finite",
+            });
         }
         Ok(())
     }

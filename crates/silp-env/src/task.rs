@@ -34,7 +34,10 @@ impl std::str::FromStr for TaskId {
             "1" | "task1" => Ok(Self::Task1),
             "2" | "task2" => Ok(Self::Task2),
             "3" | "task3" => Ok(Self::Task3),
-            _ => Err(EnvError::UnknownTask { given: s.to_string(), valid: TASK_NAMES }),
+            _ => Err(EnvError::UnknownTask {
+                given: s.to_string(),
+                valid: TASK_NAMES,
+            }),
         }
     }
 }
@@ -64,11 +67,20 @@ impl TaskId {
 /// square. Task 1 and 2 use the first; Task 3 draws one of the three per episode.
 pub const OBSTACLE_SHAPES: [(f64, f64); 3] = [(0.2, 0.3), (0.3, 0.3), (0.3, 0.4)];
 /// Task 1 start region of the end effector.
-pub const TASK1_START: Aabb = Aabb { min: [0.1, -0.3, 0.0], max: [0.8, 0.3, 0.2] };
+pub const TASK1_START: Aabb = Aabb {
+    min: [0.1, -0.3, 0.0],
+    max: [0.8, 0.3, 0.2],
+};
 /// Task 1 obstacle-centre region (z is half the obstacle height: it stands on the table).
-pub const TASK1_OBSTACLE_XY: Aabb = Aabb { min: [0.3, 0.1, 0.0], max: [0.7, 0.4, 0.0] };
+pub const TASK1_OBSTACLE_XY: Aabb = Aabb {
+    min: [0.3, 0.1, 0.0],
+    max: [0.7, 0.4, 0.0],
+};
 /// Task 1 goal region.
-pub const TASK1_GOAL: Aabb = Aabb { min: [0.0, 0.5, 0.0], max: [0.4, 0.8, 0.4] };
+pub const TASK1_GOAL: Aabb = Aabb {
+    min: [0.0, 0.5, 0.0],
+    max: [0.4, 0.8, 0.4],
+};
 
 /// A sampled episode: start configuration, obstacle box, goal point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,7 +150,12 @@ pub struct TaskSampler {
 impl TaskSampler {
     /// A sampler for `task` (10 000 tries per episode).
     pub fn new(task: TaskId, success_radius: f64) -> Self {
-        Self { task, success_radius, max_tries: 10_000, stats: SamplerStats::default() }
+        Self {
+            task,
+            success_radius,
+            max_tries: 10_000,
+            stats: SamplerStats::default(),
+        }
     }
 
     /// Draws one valid episode.
@@ -149,7 +166,10 @@ impl TaskSampler {
                 return Ok(ep);
             }
         }
-        Err(EnvError::SamplerExhausted { task: self.task.to_string(), tries: self.max_tries })
+        Err(EnvError::SamplerExhausted {
+            task: self.task.to_string(),
+            tries: self.max_tries,
+        })
     }
 
     fn draw(&mut self, rng: &mut impl Rng, arm: &ArmCollision) -> Result<Option<Episode>> {
@@ -206,7 +226,12 @@ impl TaskSampler {
             }
         }
         let start_ee = arm.robot().tcp_position(&start_joints);
-        Ok(Some(Episode { start_joints, start_ee, obstacle, goal }))
+        Ok(Some(Episode {
+            start_joints,
+            start_ee,
+            obstacle,
+            goal,
+        }))
     }
 }
 

@@ -41,7 +41,11 @@ pub struct VecEnv {
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
     if got != expected {
-        return Err(EnvError::WrongLength { what, expected, got });
+        return Err(EnvError::WrongLength {
+            what,
+            expected,
+            got,
+        });
     }
     Ok(())
 }
@@ -50,11 +54,16 @@ impl VecEnv {
     /// `n ≥ 1` envs with the same settings.
     pub fn new(cfg: EnvConfig, n: usize, seed: u64) -> Result<Self> {
         if n == 0 {
-            return Err(EnvError::InvalidConfig { field: "num_envs", value: "0".into(), reason: "must be at least 1" });
+            return Err(EnvError::InvalidConfig {
+                field: "num_envs",
+                value: "0".into(),
+                reason: "must be at least 1",
+            });
         }
         let arm = Arc::new(cfg.build_arm()?);
-        let envs =
-            (0..n).map(|i| ReachEnv::with_arm(cfg.clone(), arm.clone(), split_seed(seed, i as u64))).collect();
+        let envs = (0..n)
+            .map(|i| ReachEnv::with_arm(cfg.clone(), arm.clone(), split_seed(seed, i as u64)))
+            .collect();
         Ok(Self { envs })
     }
 
@@ -79,7 +88,12 @@ impl VecEnv {
     /// given) and writes the `n × 15` observations.
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
         check_len("obs", obs.len(), self.envs.len() * STATE_DIM)?;
-        for (i, (env, o)) in self.envs.iter_mut().zip(obs.chunks_exact_mut(STATE_DIM)).enumerate() {
+        for (i, (env, o)) in self
+            .envs
+            .iter_mut()
+            .zip(obs.chunks_exact_mut(STATE_DIM))
+            .enumerate()
+        {
             env.reset(seed.map(|s| split_seed(s, i as u64)))?;
             env.observe(o);
         }
@@ -94,7 +108,11 @@ impl VecEnv {
         check_len("obs", out.obs.len(), n * STATE_DIM)?;
         check_len("final_obs", out.final_obs.len(), n * STATE_DIM)?;
         check_len("reward", out.reward.len(), n)?;
-        for (what, len) in [("terminated", out.terminated.len()), ("truncated", out.truncated.len()), ("collided", out.collided.len())] {
+        for (what, len) in [
+            ("terminated", out.terminated.len()),
+            ("truncated", out.truncated.len()),
+            ("collided", out.collided.len()),
+        ] {
             check_len(what, len, n)?;
         }
         for (i, env) in self.envs.iter().enumerate() {
@@ -105,7 +123,11 @@ impl VecEnv {
         }
         for (i, env) in self.envs.iter_mut().enumerate() {
             let a = &actions[3 * i..3 * i + 3];
-            let a = [a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0), a[2].clamp(-1.0, 1.0)];
+            let a = [
+                a[0].clamp(-1.0, 1.0),
+                a[1].clamp(-1.0, 1.0),
+                a[2].clamp(-1.0, 1.0),
+            ];
             let info = env.step_checked(&a, false)?;
             out.reward[i] = info.reward;
             out.terminated[i] = info.terminated;

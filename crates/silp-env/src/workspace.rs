@@ -37,7 +37,9 @@ impl Aabb {
     }
     /// Checks the box can serve as a workspace: finite, with min < max on every axis.
     pub fn validate_workspace(&self) -> crate::Result<()> {
-        if (0..3).any(|k| !(self.min[k].is_finite() && self.max[k].is_finite() && self.min[k] < self.max[k])) {
+        if (0..3).any(|k| {
+            !(self.min[k].is_finite() && self.max[k].is_finite() && self.min[k] < self.max[k])
+        }) {
             return Err(crate::EnvError::InvalidConfig {
                 field: "workspace",
                 value: format!("{self:?}"),
@@ -48,11 +50,21 @@ impl Aabb {
     }
     /// The paper's obstacle encoding `(xmin, xmax, ymin, ymax, zmin, zmax)`.
     pub fn to_paper(&self) -> [f64; 6] {
-        [self.min[0], self.max[0], self.min[1], self.max[1], self.min[2], self.max[2]]
+        [
+            self.min[0],
+            self.max[0],
+            self.min[1],
+            self.max[1],
+            self.min[2],
+            self.max[2],
+        ]
     }
     /// Inverse of [`Self::to_paper`].
     pub fn from_paper(b: &[f64]) -> Self {
-        Self { min: [b[0], b[2], b[4]], max: [b[1], b[3], b[5]] }
+        Self {
+            min: [b[0], b[2], b[4]],
+            max: [b[1], b[3], b[5]],
+        }
     }
     /// A point drawn uniformly inside the box.
     pub fn sample(&self, rng: &mut impl rand::Rng) -> [f64; 3] {
@@ -68,4 +80,7 @@ impl Aabb {
 
 /// The paper's end-effector workspace, in the robot base frame (Sec. V-A):
 /// x ∈ [0, 0.8], y ∈ [−0.3, 0.8], z ∈ [0, 0.6] m. The table top is the plane z = 0.
-pub const WORKSPACE: Aabb = Aabb { min: [0.0, -0.3, 0.0], max: [0.8, 0.8, 0.6] };
+pub const WORKSPACE: Aabb = Aabb {
+    min: [0.0, -0.3, 0.0],
+    max: [0.8, 0.8, 0.6],
+};

@@ -28,7 +28,10 @@ fn fast_path_agrees_with_parry_generic_queries() {
         table += matches!(fast, Contact::Table { .. }) as usize;
     }
     // Both kinds of contact occur often enough for the comparison to mean something.
-    assert!(hits > n / 50 && table > n / 20, "obstacle {hits}, table {table}");
+    assert!(
+        hits > n / 50 && table > n / 20,
+        "obstacle {hits}, table {table}"
+    );
 }
 
 #[test]
@@ -44,7 +47,11 @@ fn fast_path_agrees_with_rapier_world() {
         let fast = arm.check(&j, &ob);
         // Rapier reports every touching pair; compare collision or not, and the kind.
         let r = scene.check(&j);
-        assert_eq!(fast.is_collision(), r.is_collision(), "case {i}: fast {fast:?} rapier {r:?} j {j:?} {ob:?}");
+        assert_eq!(
+            fast.is_collision(),
+            r.is_collision(),
+            "case {i}: fast {fast:?} rapier {r:?} j {j:?} {ob:?}"
+        );
         collisions += fast.is_collision() as usize;
     }
     assert!(collisions > 300, "{collisions}");
@@ -55,13 +62,22 @@ fn known_configurations() {
     let arm = ArmCollision::new(&RobotModel::default()).unwrap();
     let far = Aabb::from_center_size([5.0, 5.0, 0.15], [0.2, 0.2, 0.3]);
     // Upright arm: nothing near the table.
-    assert_eq!(arm.check(&[0.0, -std::f64::consts::FRAC_PI_2, 0.0], &far), Contact::Free);
+    assert_eq!(
+        arm.check(&[0.0, -std::f64::consts::FRAC_PI_2, 0.0], &far),
+        Contact::Free
+    );
     // A small box just above the upright TCP (inside the gripper body) at (−0.0997, −0.1333, 0.6451) is inside the
     // gripper and clear of the upper arm (x ≥ −0.06) and elbow housing.
     let around_tcp = Aabb::from_center_size([-0.0997, -0.1333, 0.68], [0.04, 0.04, 0.04]);
     let c = arm.check(&[0.0, -std::f64::consts::FRAC_PI_2, 0.0], &around_tcp);
-    assert!(matches!(c, Contact::Obstacle { shape } if arm.shape_names()[shape].starts_with("gripper")), "{c:?}");
+    assert!(
+        matches!(c, Contact::Obstacle { shape } if arm.shape_names()[shape].starts_with("gripper")),
+        "{c:?}"
+    );
     // Upper arm horizontal forward and forearm hanging down past the table: table contact.
-    let c = arm.check(&[0.0, -std::f64::consts::PI, -std::f64::consts::FRAC_PI_2], &far);
+    let c = arm.check(
+        &[0.0, -std::f64::consts::PI, -std::f64::consts::FRAC_PI_2],
+        &far,
+    );
     assert!(matches!(c, Contact::Table { .. }), "{c:?}");
 }

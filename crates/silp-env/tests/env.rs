@@ -7,10 +7,18 @@ fn rollout(seed: u64, steps: usize) -> Vec<(Vec<u64>, u64, bool)> {
     let mut out = Vec::new();
     let mut k = 0u64;
     for _ in 0..steps {
-        k = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let a: Vec<f64> = (0..3).map(|i| (((k >> (16 * i + 8)) & 0xffff) as f64 / 32767.5) - 1.0).collect();
+        k = k
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let a: Vec<f64> = (0..3)
+            .map(|i| (((k >> (16 * i + 8)) & 0xffff) as f64 / 32767.5) - 1.0)
+            .collect();
         let info = env.step(&a).unwrap();
-        out.push((env.observation().iter().map(|v| v.to_bits()).collect(), info.reward.to_bits(), info.collided));
+        out.push((
+            env.observation().iter().map(|v| v.to_bits()).collect(),
+            info.reward.to_bits(),
+            info.collided,
+        ));
         if info.terminated || info.truncated {
             env.reset(None).unwrap();
         }
@@ -23,7 +31,10 @@ fn same_seed_gives_bit_identical_episodes() {
     let (a, b) = (rollout(5, 600), rollout(5, 600));
     assert_eq!(a, b);
     assert_ne!(a, rollout(6, 600));
-    assert!(a.iter().any(|s| s.2), "the walk includes collisions, so recovery is covered");
+    assert!(
+        a.iter().any(|s| s.2),
+        "the walk includes collisions, so recovery is covered"
+    );
 }
 
 #[test]
@@ -50,7 +61,10 @@ fn collision_steps_back_then_recovers_collision_free() {
             match info.recovery_action {
                 Some(ar) => {
                     let expect = env.robot().step_joints(&before, &ar);
-                    assert_eq!(after, expect, "continued with the recovery action from the stepped-back state");
+                    assert_eq!(
+                        after, expect,
+                        "continued with the recovery action from the stepped-back state"
+                    );
                 }
                 None => assert_eq!(after, before),
             }
@@ -66,7 +80,10 @@ fn collision_steps_back_then_recovers_collision_free() {
 
 #[test]
 fn episode_ends_at_max_steps_and_then_needs_reset() {
-    let cfg = EnvConfig { max_steps: 5, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        max_steps: 5,
+        ..EnvConfig::default()
+    };
     let mut env = ReachEnv::new(cfg, 1).unwrap();
     assert!(matches!(env.step(&[0.0; 3]), Err(EnvError::NeedsReset)));
     env.reset(None).unwrap();
@@ -79,7 +96,14 @@ fn episode_ends_at_max_steps_and_then_needs_reset() {
 
 #[test]
 fn success_terminates_with_plus_one() {
-    let mut env = ReachEnv::new(EnvConfig { task: TaskId::Task1, ..EnvConfig::default() }, 2).unwrap();
+    let mut env = ReachEnv::new(
+        EnvConfig {
+            task: TaskId::Task1,
+            ..EnvConfig::default()
+        },
+        2,
+    )
+    .unwrap();
     env.reset(None).unwrap();
     let mut ep = *env.episode().unwrap();
     // Put the goal a few millimetres off the next TCP position.
@@ -100,30 +124,78 @@ fn bad_actions_are_errors_and_change_nothing() {
     env.reset(None).unwrap();
     let before = env.observation();
     let e = env.step(&[0.0, f64::NAN, 0.0]).unwrap_err();
-    assert!(matches!(e, EnvError::NonFiniteAction { index: 1, .. }), "{e}");
-    assert!(matches!(env.step(&[0.0, 0.0]), Err(EnvError::WrongLength { expected: 3, got: 2, .. })));
+    assert!(
+        matches!(e, EnvError::NonFiniteAction { index: 1, .. }),
+        "{e}"
+    );
+    assert!(matches!(
+        env.step(&[0.0, 0.0]),
+        Err(EnvError::WrongLength {
+            expected: 3,
+            got: 2,
+            ..
+        })
+    ));
     assert_eq!(env.observation(), before);
     assert_eq!(env.elapsed(), 0);
     // Clip mode: out-of-range finite actions are clipped and reported.
     let info = env.step(&[2.0, 0.0, 0.0]).unwrap();
     assert!(info.clipped);
     // Strict mode rejects them.
-    let mut strict = ReachEnv::new(EnvConfig { action_mode: ActionMode::Strict, ..EnvConfig::default() }, 4).unwrap();
+    let mut strict = ReachEnv::new(
+        EnvConfig {
+            action_mode: ActionMode::Strict,
+            ..EnvConfig::default()
+        },
+        4,
+    )
+    .unwrap();
     strict.reset(None).unwrap();
-    assert!(matches!(strict.step(&[0.0, -1.5, 0.0]), Err(EnvError::ActionOutOfBounds { index: 1, .. })));
+    assert!(matches!(
+        strict.step(&[0.0, -1.5, 0.0]),
+        Err(EnvError::ActionOutOfBounds { index: 1, .. })
+    ));
 }
 
 #[test]
 fn invalid_settings_are_rejected_by_name() {
     for (cfg, field) in [
-        (EnvConfig { max_steps: 0, ..EnvConfig::default() }, "max_steps"),
-        (EnvConfig { tool_length: Some(-0.1), ..EnvConfig::default() }, "tool_length"),
-        (EnvConfig { reward: RewardConfig { success_radius: f64::NAN, ..RewardConfig::default() }, ..EnvConfig::default() }, "success_radius"),
+        (
+            EnvConfig {
+                max_steps: 0,
+                ..EnvConfig::default()
+            },
+            "max_steps",
+        ),
+        (
+            EnvConfig {
+                tool_length: Some(-0.1),
+                ..EnvConfig::default()
+            },
+            "tool_length",
+        ),
+        (
+            EnvConfig {
+                reward: RewardConfig {
+                    success_radius: f64::NAN,
+                    ..RewardConfig::default()
+                },
+                ..EnvConfig::default()
+            },
+            "success_radius",
+        ),
     ] {
         let e = ReachEnv::new(cfg, 0).unwrap_err().to_string();
         assert!(e.contains(field), "{e}");
     }
-    let e = ReachEnv::new(EnvConfig { urdf: Some("/no/such.urdf".into()), ..EnvConfig::default() }, 0).unwrap_err();
+    let e = ReachEnv::new(
+        EnvConfig {
+            urdf: Some("/no/such.urdf".into()),
+            ..EnvConfig::default()
+        },
+        0,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("/no/such.urdf"));
 }
 

@@ -3,5 +3,7 @@
 mod collision;
 mod env;
 mod mcap_log;
+mod policy;
+mod safety_filter;
 mod task;
 mod vec_env;

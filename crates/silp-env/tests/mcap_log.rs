@@ -1,7 +1,10 @@
 //! MCAP rollouts: what `McapRolloutWriter` writes is read back by the `mcap` crate with
 //! the same channels, schemas, encodings and message counts, and every payload is JSON.
 
-#![allow(clippy::unwrap_used, reason = "a test should stop at the first surprise")]
+#![allow(
+    clippy::unwrap_used,
+    reason = "a test should stop at the first surprise"
+)]
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
@@ -11,8 +14,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 use silp_env::mcap_log::{
-    McapRolloutWriter, RolloutStats, CHANNELS, MESSAGE_ENCODING, SCHEMA_ENCODING, TICK_NS, TOPIC_ARM, TOPIC_EE,
-    TOPIC_EPISODE, TOPIC_JOINT_STATES, TOPIC_SCENE, TOPIC_STEP,
+    McapRolloutWriter, RolloutStats, CHANNELS, MESSAGE_ENCODING, SCHEMA_ENCODING, TICK_NS,
+    TOPIC_ARM, TOPIC_EE, TOPIC_EPISODE, TOPIC_JOINT_STATES, TOPIC_SCENE, TOPIC_STEP,
 };
 use silp_env::{EnvConfig, EnvError, ReachEnv, TaskId};
 
@@ -35,8 +38,17 @@ impl Drop for TempFile {
 
 /// Runs `episodes` random-action episodes of `task` into `path`; returns the writer's
 /// stats and the per-episode step counts.
-fn write_rollout(path: &PathBuf, task: TaskId, episodes: usize, max_steps: u32) -> (RolloutStats, Vec<u64>) {
-    let cfg = EnvConfig { task, max_steps, ..EnvConfig::default() };
+fn write_rollout(
+    path: &PathBuf,
+    task: TaskId,
+    episodes: usize,
+    max_steps: u32,
+) -> (RolloutStats, Vec<u64>) {
+    let cfg = EnvConfig {
+        task,
+        max_steps,
+        ..EnvConfig::default()
+    };
     let mut env = ReachEnv::new(cfg, 11).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     let mut log = McapRolloutWriter::create(path).unwrap();
@@ -58,7 +70,10 @@ fn write_rollout(path: &PathBuf, task: TaskId, episodes: usize, max_steps: u32) 
 
 /// Sorted keys of a JSON object.
 fn keys(v: &Value) -> Vec<&str> {
-    let mut k: Vec<&str> = v.as_object().map(|m| m.keys().map(String::as_str).collect()).unwrap_or_default();
+    let mut k: Vec<&str> = v
+        .as_object()
+        .map(|m| m.keys().map(String::as_str).collect())
+        .unwrap_or_default();
     k.sort_unstable();
     k
 }
@@ -73,26 +88,44 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
     assert_eq!(stats.messages, 2 * 3 + 4 * steps);
 
     let bytes = std::fs::read(&file.0).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().expect("finish() writes a summary section");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("finish() writes a summary section");
     let mut topics: Vec<(String, String, String, String)> = summary
         .channels
         .values()
         .map(|c| {
             let s = c.schema.as_ref().expect("every channel has a schema");
-            (c.topic.clone(), s.name.clone(), s.encoding.clone(), c.message_encoding.clone())
+            (
+                c.topic.clone(),
+                s.name.clone(),
+                s.encoding.clone(),
+                c.message_encoding.clone(),
+            )
         })
         .collect();
     topics.sort();
     let mut want: Vec<(String, String, String, String)> = CHANNELS
         .iter()
-        .map(|(t, s)| (t.to_string(), s.to_string(), SCHEMA_ENCODING.to_string(), MESSAGE_ENCODING.to_string()))
+        .map(|(t, s)| {
+            (
+                t.to_string(),
+                s.to_string(),
+                SCHEMA_ENCODING.to_string(),
+                MESSAGE_ENCODING.to_string(),
+            )
+        })
         .collect();
     want.sort();
     assert_eq!(topics, want);
     assert_eq!((SCHEMA_ENCODING, MESSAGE_ENCODING), ("jsonschema", "json"));
     for s in summary.schemas.values() {
         let schema: Value = serde_json::from_slice(&s.data).unwrap();
-        assert_eq!(schema["title"], s.name.as_str(), "schema title names the schema");
+        assert_eq!(
+            schema["title"],
+            s.name.as_str(),
+            "schema title names the schema"
+        );
         assert_eq!(schema["type"], "object");
     }
     let expected: HashMap<&str, u64> = HashMap::from([
@@ -108,7 +141,10 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
     for (id, n) in &stats_rec.channel_message_counts {
         assert_eq!(Some(n), expected.get(summary.channels[id].topic.as_str()));
     }
-    assert!(!summary.chunk_indexes.is_empty(), "chunk indexes let indexed readers seek");
+    assert!(
+        !summary.chunk_indexes.is_empty(),
+        "chunk indexes let indexed readers seek"
+    );
 
     let mut counts: HashMap<String, u64> = HashMap::new();
     let mut last_time = 0;
@@ -125,34 +161,61 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
             "/scene" | "/arm" => &["deletions", "entities"],
             "/ee" => &["frame_id", "pose", "timestamp"],
             "/joint_states" => &["name", "position", "timestamp"],
-            "/step" => {
-                &["action", "collided", "ee", "episode", "goal", "reward", "step", "success", "terminated", "truncated"]
-            }
+            "/step" => &[
+                "action",
+                "collided",
+                "ee",
+                "episode",
+                "goal",
+                "reward",
+                "step",
+                "success",
+                "terminated",
+                "truncated",
+            ],
             "/episode" => &["collisions", "episode", "return", "steps", "success"],
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(keys(&v), want_keys, "keys of a {topic} message");
         match topic.as_str() {
             "/scene" => {
-                let ids: Vec<&str> =
-                    v["entities"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap()).collect();
+                let ids: Vec<&str> = v["entities"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|e| e["id"].as_str().unwrap())
+                    .collect();
                 assert_eq!(ids, ["table", "obstacle", "goal", "start", "workspace"]);
                 for e in v["entities"].as_array().unwrap() {
                     assert_eq!(e["frame_id"], "base");
                     let t = &e["timestamp"];
-                    assert_eq!(t["sec"].as_u64().unwrap() * 1_000_000_000 + t["nsec"].as_u64().unwrap(), m.log_time);
+                    assert_eq!(
+                        t["sec"].as_u64().unwrap() * 1_000_000_000 + t["nsec"].as_u64().unwrap(),
+                        m.log_time
+                    );
                 }
                 assert!(
-                    v["entities"][0]["cubes"][0]["pose"]["position"]["z"].as_f64().unwrap() < 0.0,
+                    v["entities"][0]["cubes"][0]["pose"]["position"]["z"]
+                        .as_f64()
+                        .unwrap()
+                        < 0.0,
                     "table below z = 0"
                 );
-                assert_eq!(v["entities"][4]["lines"][0]["points"].as_array().unwrap().len(), 24);
+                assert_eq!(
+                    v["entities"][4]["lines"][0]["points"]
+                        .as_array()
+                        .unwrap()
+                        .len(),
+                    24
+                );
             }
             "/arm" => {
                 let e = &v["entities"][0];
                 assert_eq!(e["id"], "arm");
-                let shapes =
-                    ["cubes", "spheres", "cylinders"].iter().map(|k| e[k].as_array().unwrap().len()).sum::<usize>();
+                let shapes = ["cubes", "spheres", "cylinders"]
+                    .iter()
+                    .map(|k| e[k].as_array().unwrap().len())
+                    .sum::<usize>();
                 assert!(shapes > 0);
             }
             "/ee" => {
@@ -179,7 +242,11 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
         *counts.entry(topic).or_default() += 1;
     }
     for (topic, n) in &expected {
-        assert_eq!(counts.get(*topic).copied().unwrap_or(0), *n, "messages on {topic}");
+        assert_eq!(
+            counts.get(*topic).copied().unwrap_or(0),
+            *n,
+            "messages on {topic}"
+        );
     }
     // Steps count 1..=len within each episode; the episode summaries match them.
     let mut i = 0;
@@ -188,7 +255,10 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
         let mut coll = 0;
         for k in 1..=len {
             let s = &step_msgs[i];
-            assert_eq!((s["episode"].as_u64(), s["step"].as_u64()), (Some(e as u64), Some(k)));
+            assert_eq!(
+                (s["episode"].as_u64(), s["step"].as_u64()),
+                (Some(e as u64), Some(k))
+            );
             ret += s["reward"].as_f64().unwrap();
             coll += u64::from(s["collided"].as_bool().unwrap());
             i += 1;
@@ -238,7 +308,10 @@ fn episode_stopped_early_is_closed_by_finish() {
         log.log_step(&env, &[0.2, 0.1, -0.1], &info).unwrap();
     }
     let stats = log.finish().unwrap();
-    assert_eq!((stats.episodes, stats.steps, stats.messages), (1, 3, 2 + 4 * 3));
+    assert_eq!(
+        (stats.episodes, stats.steps, stats.messages),
+        (1, 3, 2 + 4 * 3)
+    );
     let bytes = std::fs::read(&file.0).unwrap();
     let ep: Vec<Value> = mcap::MessageStream::new(&bytes)
         .unwrap()
@@ -255,11 +328,17 @@ fn misuse_is_an_output_error_not_a_panic() {
     let file = TempFile::new("misuse");
     let mut env = ReachEnv::new(EnvConfig::default(), 4).unwrap();
     let mut log = McapRolloutWriter::create(&file.0).unwrap();
-    assert!(matches!(log.begin_episode(&env), Err(EnvError::Output { .. })), "env never reset");
+    assert!(
+        matches!(log.begin_episode(&env), Err(EnvError::Output { .. })),
+        "env never reset"
+    );
     env.reset(None).unwrap();
     let info = env.step(&[0.0; 3]).unwrap();
     let err = log.log_step(&env, &[0.0; 3], &info).unwrap_err();
-    assert!(matches!(&err, EnvError::Output { path, .. } if path.contains("silp-mcap-misuse")), "{err}");
+    assert!(
+        matches!(&err, EnvError::Output { path, .. } if path.contains("silp-mcap-misuse")),
+        "{err}"
+    );
     assert_eq!(log.finish().unwrap().messages, 0);
 }
 

@@ -1,8 +1,14 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use silp_env::{distance, ArmCollision, EnvConfig, TaskId, TaskSampler, TASK1_GOAL, TASK1_OBSTACLE_XY, TASK1_START, WORKSPACE};
+use silp_env::{
+    distance, ArmCollision, EnvConfig, TaskId, TaskSampler, TASK1_GOAL, TASK1_OBSTACLE_XY,
+    TASK1_START, WORKSPACE,
+};
 
-fn sampler_episodes(task: TaskId, n: usize) -> (Vec<silp_env::Episode>, ArmCollision, silp_env::SamplerStats) {
+fn sampler_episodes(
+    task: TaskId,
+    n: usize,
+) -> (Vec<silp_env::Episode>, ArmCollision, silp_env::SamplerStats) {
     let arm = EnvConfig::default().build_arm().unwrap();
     let mut s = TaskSampler::new(task, 0.05);
     let mut rng = ChaCha8Rng::seed_from_u64(task.number() as u64);
@@ -17,9 +23,15 @@ fn common_checks(ep: &silp_env::Episode, arm: &ArmCollision) {
     assert!(distance(&ee, &ep.start_ee) < 1e-12);
     assert!(WORKSPACE.contains(&ep.start_ee) && WORKSPACE.contains(&ep.goal));
     assert!(!arm.check(&ep.start_joints, &ep.obstacle).is_collision());
-    assert!(!arm.check_parry(&ep.start_joints, &ep.obstacle).is_collision());
+    assert!(!arm
+        .check_parry(&ep.start_joints, &ep.obstacle)
+        .is_collision());
     // The goal has a collision-free gripper-down configuration within limits.
-    let goal_ok = robot.ik_gripper_down(&ep.goal).unwrap().iter().any(|s| !arm.check(&s.joints, &ep.obstacle).is_collision());
+    let goal_ok = robot
+        .ik_gripper_down(&ep.goal)
+        .unwrap()
+        .iter()
+        .any(|s| !arm.check(&s.joints, &ep.obstacle).is_collision());
     assert!(goal_ok, "{ep:?}");
     // The obstacle stands on the table.
     assert_eq!(ep.obstacle.min[2], 0.0);
@@ -36,12 +48,24 @@ fn task1_regions() {
         let c = ep.obstacle.center();
         assert!(c[0] >= TASK1_OBSTACLE_XY.min[0] && c[0] <= TASK1_OBSTACLE_XY.max[0]);
         assert!(c[1] >= TASK1_OBSTACLE_XY.min[1] && c[1] <= TASK1_OBSTACLE_XY.max[1]);
-        assert!((c[2] - 0.15).abs() < 1e-12, "paper: obstacle centre z = 0.15");
-        let size: Vec<f64> = (0..3).map(|k| ep.obstacle.max[k] - ep.obstacle.min[k]).collect();
-        assert!((size[0] - 0.2).abs() < 1e-12 && (size[1] - 0.2).abs() < 1e-12 && (size[2] - 0.3).abs() < 1e-12);
+        assert!(
+            (c[2] - 0.15).abs() < 1e-12,
+            "paper: obstacle centre z = 0.15"
+        );
+        let size: Vec<f64> = (0..3)
+            .map(|k| ep.obstacle.max[k] - ep.obstacle.min[k])
+            .collect();
+        assert!(
+            (size[0] - 0.2).abs() < 1e-12
+                && (size[1] - 0.2).abs() < 1e-12
+                && (size[2] - 0.3).abs() < 1e-12
+        );
     }
     assert_eq!(stats.accepted, 300);
-    assert!(stats.draws > stats.accepted, "some draws are rejected: {stats:?}");
+    assert!(
+        stats.draws > stats.accepted,
+        "some draws are rejected: {stats:?}"
+    );
 }
 
 #[test]
@@ -50,7 +74,11 @@ fn task2_distance_ordering() {
     for ep in &eps {
         common_checks(ep, &arm);
         let o = ep.obstacle.center();
-        let (d1, d2, d3) = (distance(&ep.start_ee, &o), distance(&ep.start_ee, &ep.goal), distance(&o, &ep.goal));
+        let (d1, d2, d3) = (
+            distance(&ep.start_ee, &o),
+            distance(&ep.start_ee, &ep.goal),
+            distance(&o, &ep.goal),
+        );
         assert!(d2 > d1 && d1 > d3, "{d1} {d2} {d3}");
     }
     assert!(stats.order_rejected > 0);
@@ -64,7 +92,10 @@ fn task3_draws_all_three_shapes() {
         common_checks(ep, &arm);
         let w = ep.obstacle.max[0] - ep.obstacle.min[0];
         let h = ep.obstacle.max[2] - ep.obstacle.min[2];
-        let k = silp_env::OBSTACLE_SHAPES.iter().position(|(sw, sh)| (sw - w).abs() < 1e-12 && (sh - h).abs() < 1e-12).unwrap();
+        let k = silp_env::OBSTACLE_SHAPES
+            .iter()
+            .position(|(sw, sh)| (sw - w).abs() < 1e-12 && (sh - h).abs() < 1e-12)
+            .unwrap();
         seen[k] += 1;
     }
     assert!(seen.iter().all(|&c| c > 30), "{seen:?}");

@@ -11,19 +11,38 @@ struct Bufs {
 }
 impl Bufs {
     fn new(n: usize) -> Self {
-        Self { obs: vec![0.0; n * STATE_DIM], reward: vec![0.0; n], term: vec![false; n], trunc: vec![false; n], coll: vec![false; n], fin: vec![0.0; n * STATE_DIM] }
+        Self {
+            obs: vec![0.0; n * STATE_DIM],
+            reward: vec![0.0; n],
+            term: vec![false; n],
+            trunc: vec![false; n],
+            coll: vec![false; n],
+            fin: vec![0.0; n * STATE_DIM],
+        }
     }
     fn view(&mut self) -> StepBuffers<'_> {
-        StepBuffers { obs: &mut self.obs, reward: &mut self.reward, terminated: &mut self.term, truncated: &mut self.trunc, collided: &mut self.coll, final_obs: &mut self.fin }
+        StepBuffers {
+            obs: &mut self.obs,
+            reward: &mut self.reward,
+            terminated: &mut self.term,
+            truncated: &mut self.trunc,
+            collided: &mut self.coll,
+            final_obs: &mut self.fin,
+        }
     }
 }
 
 #[test]
 fn vec_env_matches_independent_envs_with_auto_reset() {
     let n = 8;
-    let cfg = EnvConfig { max_steps: 20, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        max_steps: 20,
+        ..EnvConfig::default()
+    };
     let mut venv = VecEnv::new(cfg.clone(), n, 42).unwrap();
-    let mut singles: Vec<ReachEnv> = (0..n).map(|i| ReachEnv::new(cfg.clone(), silp_env::split_seed(42, i as u64)).unwrap()).collect();
+    let mut singles: Vec<ReachEnv> = (0..n)
+        .map(|i| ReachEnv::new(cfg.clone(), silp_env::split_seed(42, i as u64)).unwrap())
+        .collect();
     let mut b = Bufs::new(n);
     venv.reset(None, &mut b.obs).unwrap();
     for s in singles.iter_mut() {
@@ -31,18 +50,29 @@ fn vec_env_matches_independent_envs_with_auto_reset() {
     }
     let mut resets = 0;
     for t in 0..100 {
-        let actions: Vec<f64> = (0..n * 3).map(|k| (((t * 31 + k * 17) % 200) as f64 / 100.0) - 1.0).collect();
+        let actions: Vec<f64> = (0..n * 3)
+            .map(|k| (((t * 31 + k * 17) % 200) as f64 / 100.0) - 1.0)
+            .collect();
         venv.step_into(&actions, b.view()).unwrap();
         for (i, s) in singles.iter_mut().enumerate() {
             let info = s.step(&actions[3 * i..3 * i + 3]).unwrap();
             assert_eq!(b.reward[i], info.reward);
-            assert_eq!((b.term[i], b.trunc[i], b.coll[i]), (info.terminated, info.truncated, info.collided));
+            assert_eq!(
+                (b.term[i], b.trunc[i], b.coll[i]),
+                (info.terminated, info.truncated, info.collided)
+            );
             if info.terminated || info.truncated {
-                assert_eq!(&b.fin[i * STATE_DIM..(i + 1) * STATE_DIM], &s.observation()[..]);
+                assert_eq!(
+                    &b.fin[i * STATE_DIM..(i + 1) * STATE_DIM],
+                    &s.observation()[..]
+                );
                 s.reset(None).unwrap();
                 resets += 1;
             }
-            assert_eq!(&b.obs[i * STATE_DIM..(i + 1) * STATE_DIM], &s.observation()[..]);
+            assert_eq!(
+                &b.obs[i * STATE_DIM..(i + 1) * STATE_DIM],
+                &s.observation()[..]
+            );
         }
     }
     assert!(resets >= n * 4, "{resets}");
@@ -58,13 +88,33 @@ fn a_bad_action_anywhere_leaves_every_env_untouched() {
     let mut actions = vec![0.5; n * 3];
     actions[3 * 2 + 1] = f64::INFINITY;
     let e = venv.step_into(&actions, b.view()).unwrap_err();
-    assert!(matches!(e, EnvError::NonFiniteAction { env: 2, index: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            EnvError::NonFiniteAction {
+                env: 2,
+                index: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
     for (i, env) in venv.envs().iter().enumerate() {
-        assert_eq!(&env.observation()[..], &before[i * STATE_DIM..(i + 1) * STATE_DIM]);
+        assert_eq!(
+            &env.observation()[..],
+            &before[i * STATE_DIM..(i + 1) * STATE_DIM]
+        );
         assert_eq!(env.elapsed(), 0);
     }
     let e = venv.step_into(&actions[..6], b.view()).unwrap_err();
-    assert!(matches!(e, EnvError::WrongLength { what: "actions", expected: 12, got: 6 }));
+    assert!(matches!(
+        e,
+        EnvError::WrongLength {
+            what: "actions",
+            expected: 12,
+            got: 6
+        }
+    ));
     assert!(VecEnv::new(EnvConfig::default(), 0, 0).is_err());
 }
 

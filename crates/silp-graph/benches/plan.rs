@@ -9,12 +9,17 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use silp_env::{distance, EnvConfig, ReachEnv, TaskId, TaskSampler};
-use silp_graph::{astar, Adjacency, DemoBatch, PrmConfig, PrmPlanner, Roadmap, SilpPlanConfig, SilpPlanner};
+use silp_graph::{
+    astar, Adjacency, DemoBatch, PrmConfig, PrmPlanner, Roadmap, SilpPlanConfig, SilpPlanner,
+};
 use silp_kin::RobotModel;
 
 /// A random-action Task 2 episode of exactly `n` states (or fewer if it reaches the goal).
 fn episode(n: usize, seed: u64) -> Vec<f64> {
-    let cfg = EnvConfig { max_steps: (n - 1) as u32, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        max_steps: (n - 1) as u32,
+        ..EnvConfig::default()
+    };
     let mut env = ReachEnv::new(cfg, seed).unwrap_or_else(|e| panic!("{e}"));
     env.reset(None).unwrap_or_else(|e| panic!("{e}"));
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -52,7 +57,9 @@ fn edges_brute(ee: &[[f64; 3]], d: f64) -> Adjacency {
 /// The same edge list by a sort-and-sweep along x.
 fn edges_sweep(ee: &[[f64; 3]], d: f64) -> Adjacency {
     let n = ee.len();
-    let mut edges: Vec<(usize, usize, f64)> = (1..n).map(|t| (t - 1, t, distance(&ee[t - 1], &ee[t]))).collect();
+    let mut edges: Vec<(usize, usize, f64)> = (1..n)
+        .map(|t| (t - 1, t, distance(&ee[t - 1], &ee[t])))
+        .collect();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_unstable_by(|&a, &b| ee[a][0].total_cmp(&ee[b][0]));
     for (p, &i) in order.iter().enumerate() {
@@ -77,13 +84,34 @@ fn bench_roadmap(c: &mut Criterion) {
         let goal = n - 1;
         let h = |ee: &[[f64; 3]], u: usize| distance(&ee[u], &ee[goal]);
         g.bench_with_input(BenchmarkId::new("explicit_brute", n), &ee, |b, ee| {
-            b.iter(|| astar(&edges_brute(black_box(ee), 0.15), 0, |u| u == goal, |u| h(ee, u)).map(|p| p.cost))
+            b.iter(|| {
+                astar(
+                    &edges_brute(black_box(ee), 0.15),
+                    0,
+                    |u| u == goal,
+                    |u| h(ee, u),
+                )
+                .map(|p| p.cost)
+            })
         });
         g.bench_with_input(BenchmarkId::new("explicit_sweep", n), &ee, |b, ee| {
-            b.iter(|| astar(&edges_sweep(black_box(ee), 0.15), 0, |u| u == goal, |u| h(ee, u)).map(|p| p.cost))
+            b.iter(|| {
+                astar(
+                    &edges_sweep(black_box(ee), 0.15),
+                    0,
+                    |u| u == goal,
+                    |u| h(ee, u),
+                )
+                .map(|p| p.cost)
+            })
         });
         g.bench_with_input(BenchmarkId::new("implicit", n), &ee, |b, ee| {
-            b.iter(|| Roadmap::build(black_box(ee), 0.15).ok().and_then(|r| r.shortest_path(0, goal)).map(|p| p.cost))
+            b.iter(|| {
+                Roadmap::build(black_box(ee), 0.15)
+                    .ok()
+                    .and_then(|r| r.shortest_path(0, goal))
+                    .map(|p| p.cost)
+            })
         });
     }
     g.finish();
@@ -94,15 +122,23 @@ fn bench_plan(c: &mut Criterion) {
     let eps: Vec<Vec<f64>> = (0..16).map(|s| episode(100, 100 + s)).collect();
     let mut g = c.benchmark_group("silp_plan_100_states");
     for (name, check_edges) in [("unchecked", false), ("check_edges", true)] {
-        let planner = SilpPlanner::new(&robot, SilpPlanConfig { check_edges, ..SilpPlanConfig::default() })
-            .unwrap_or_else(|e| panic!("{e}"));
+        let planner = SilpPlanner::new(
+            &robot,
+            SilpPlanConfig {
+                check_edges,
+                ..SilpPlanConfig::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
         let mut out = DemoBatch::new();
         let mut k = 0usize;
         g.bench_function(name, |b| {
             b.iter(|| {
                 k = (k + 1) % eps.len();
                 out.truncate(0);
-                planner.plan_episode(black_box(&eps[k]), None, &mut out).map(|p| p.transitions)
+                planner
+                    .plan_episode(black_box(&eps[k]), None, &mut out)
+                    .map(|p| p.transitions)
             })
         });
     }
@@ -110,10 +146,18 @@ fn bench_plan(c: &mut Criterion) {
 }
 
 fn bench_prm(c: &mut Criterion) {
-    let arm = EnvConfig::default().build_arm().unwrap_or_else(|e| panic!("{e}"));
+    let arm = EnvConfig::default()
+        .build_arm()
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut sampler = TaskSampler::new(TaskId::Task2, 0.05);
     let mut rng = ChaCha8Rng::seed_from_u64(2021);
-    let eps: Vec<_> = (0..8).map(|_| sampler.sample(&mut rng, &arm).unwrap_or_else(|e| panic!("{e}"))).collect();
+    let eps: Vec<_> = (0..8)
+        .map(|_| {
+            sampler
+                .sample(&mut rng, &arm)
+                .unwrap_or_else(|e| panic!("{e}"))
+        })
+        .collect();
     let mut g = c.benchmark_group("prm_build_query");
     g.sample_size(10);
     for samples in [100, 500, 2000] {
@@ -122,9 +166,15 @@ fn bench_prm(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % eps.len();
                 let ep = &eps[k];
-                let cfg = PrmConfig { samples, seed: k as u64, ..PrmConfig::default() };
-                let prm = PrmPlanner::build(&arm, ep.obstacle, &cfg).unwrap_or_else(|e| panic!("{e}"));
-                prm.query(&ep.start_joints, &ep.goal).map(|q| q.path().is_some())
+                let cfg = PrmConfig {
+                    samples,
+                    seed: k as u64,
+                    ..PrmConfig::default()
+                };
+                let prm =
+                    PrmPlanner::build(&arm, ep.obstacle, &cfg).unwrap_or_else(|e| panic!("{e}"));
+                prm.query(&ep.start_joints, &ep.goal)
+                    .map(|q| q.path().is_some())
             })
         });
     }

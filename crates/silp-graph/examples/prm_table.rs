@@ -15,18 +15,28 @@ fn median(v: &mut [Duration]) -> Duration {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let episodes: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(50);
+    let episodes: usize = std::env::args()
+        .nth(1)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(50);
     let arm = EnvConfig::default().build_arm()?;
     let mut sampler = TaskSampler::new(TaskId::Task2, 0.05);
     let mut rng = ChaCha8Rng::seed_from_u64(2021);
-    let eps = (0..episodes).map(|_| sampler.sample(&mut rng, &arm)).collect::<Result<Vec<_>, _>>()?;
+    let eps = (0..episodes)
+        .map(|_| sampler.sample(&mut rng, &arm))
+        .collect::<Result<Vec<_>, _>>()?;
     println!("Task 2, {episodes} episodes, k = 10, resolution 0.02 rad (one build + one query per episode)");
     println!("samples  nodes  edges  success  no_path  goal_invalid  build_ms(med)  query_ms(med)  total_ms(med)");
     for samples in [100, 500, 2000] {
         let (mut build, mut query, mut total) = (Vec::new(), Vec::new(), Vec::new());
         let (mut ok, mut no_path, mut goal_bad, mut nodes, mut edges) = (0, 0, 0, 0, 0);
         for (e, ep) in eps.iter().enumerate() {
-            let cfg = PrmConfig { samples, seed: e as u64, ..PrmConfig::default() };
+            let cfg = PrmConfig {
+                samples,
+                seed: e as u64,
+                ..PrmConfig::default()
+            };
             let prm = PrmPlanner::build(&arm, ep.obstacle, &cfg)?;
             let q = prm.query(&ep.start_joints, &ep.goal)?;
             build.push(prm.stats().build_time);

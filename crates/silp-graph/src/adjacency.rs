@@ -52,7 +52,13 @@ impl Adjacency {
                 fill[from] += 1;
             }
         }
-        Self { offsets, targets, costs, ids, edges: edges.to_vec() }
+        Self {
+            offsets,
+            targets,
+            costs,
+            ids,
+            edges: edges.to_vec(),
+        }
     }
 
     /// Number of nodes.

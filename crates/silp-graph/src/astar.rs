@@ -42,7 +42,9 @@ impl Ord for Open {
     /// Max-heap order: smallest `f` first, then the larger `g` (deeper node), then the
     /// smaller node index, so the search is deterministic.
     fn cmp(&self, o: &Self) -> Ordering {
-        o.f.total_cmp(&self.f).then(self.g.total_cmp(&o.g)).then(o.node.cmp(&self.node))
+        o.f.total_cmp(&self.f)
+            .then(self.g.total_cmp(&o.g))
+            .then(o.node.cmp(&self.node))
     }
 }
 
@@ -69,7 +71,11 @@ where
     let mut closed = vec![false; n];
     let mut open = BinaryHeap::new();
     g[start] = 0.0;
-    open.push(Open { f: heuristic(start), g: 0.0, node: start });
+    open.push(Open {
+        f: heuristic(start),
+        g: 0.0,
+        node: start,
+    });
     let mut expanded = 0usize;
     while let Some(Open { g: gu, node: u, .. }) = open.pop() {
         if closed[u] {
@@ -88,14 +94,24 @@ where
             if gv < g[v] {
                 g[v] = gv;
                 parent[v] = (u, id);
-                open.push(Open { f: gv + heuristic(v), g: gv, node: v });
+                open.push(Open {
+                    f: gv + heuristic(v),
+                    g: gv,
+                    node: v,
+                });
             }
         });
     }
     None
 }
 
-fn unwind(parent: &[(usize, usize)], start: usize, goal: usize, cost: f64, expanded: usize) -> Path {
+fn unwind(
+    parent: &[(usize, usize)],
+    start: usize,
+    goal: usize,
+    cost: f64,
+    expanded: usize,
+) -> Path {
     let mut nodes = vec![goal];
     let mut edges = Vec::new();
     let mut cur = goal;
@@ -107,7 +123,12 @@ fn unwind(parent: &[(usize, usize)], start: usize, goal: usize, cost: f64, expan
     }
     nodes.reverse();
     edges.reverse();
-    Path { nodes, edges, cost, expanded }
+    Path {
+        nodes,
+        edges,
+        cost,
+        expanded,
+    }
 }
 
 /// Dijkstra's shortest path from `start` to `goal` in `O(n^2 + edges)` with a plain array

@@ -35,7 +35,9 @@ pub enum GraphError {
         value: f64,
     },
     /// A state's active joint lies outside the model's joint limits.
-    #[error("state row {row}: joint {joint} = {value} rad is outside its limits [{lower}, {upper}]")]
+    #[error(
+        "state row {row}: joint {joint} = {value} rad is outside its limits [{lower}, {upper}]"
+    )]
     JointOutOfLimits {
         /// Row of the state buffer.
         row: usize,

@@ -48,7 +48,10 @@ impl std::str::FromStr for HindsightStrategy {
             "final" => Ok(Self::Final),
             "closest" => Ok(Self::Closest),
             "random" => Ok(Self::Random),
-            _ => Err(GraphError::UnknownStrategy { given: s.to_string(), valid: STRATEGY_NAMES }),
+            _ => Err(GraphError::UnknownStrategy {
+                given: s.to_string(),
+                valid: STRATEGY_NAMES,
+            }),
         }
     }
 }
@@ -87,7 +90,11 @@ pub fn choose_goal(
     let n = ee.len();
     let last = n.saturating_sub(1);
     if reached || n < 2 {
-        return GoalChoice { index: last, goal: *real_goal, relabelled: false };
+        return GoalChoice {
+            index: last,
+            goal: *real_goal,
+            relabelled: false,
+        };
     }
     let index = match strategy {
         HindsightStrategy::Final => last,
@@ -102,5 +109,9 @@ pub fn choose_goal(
         }
         HindsightStrategy::Random => rng.random_range(1..n),
     };
-    GoalChoice { index, goal: ee[index], relabelled: true }
+    GoalChoice {
+        index,
+        goal: ee[index],
+        relabelled: true,
+    }
 }

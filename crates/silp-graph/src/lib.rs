@@ -49,7 +49,10 @@ pub use demo::DemoBatch;
 pub use error::{GraphError, Result};
 pub use hindsight::{choose_goal, GoalChoice, HindsightStrategy, STRATEGY_NAMES};
 pub use motion_check::{MotionChecker, DEFAULT_RESOLUTION};
-pub use planner::{plan_demos, plan_demos_batch, DemoSource, EpisodePlan, SilpPlanConfig, SilpPlanner, EE_TOLERANCE};
+pub use planner::{
+    plan_demos, plan_demos_batch, DemoSource, EpisodePlan, SilpPlanConfig, SilpPlanner,
+    EE_TOLERANCE,
+};
 pub use prm::{prm_actions, PrmConfig, PrmOutcome, PrmPath, PrmPlanner, PrmQuery, PrmStats};
 pub use relabel::{relabel_path, Relabelled, ACTION_TOL};
 pub use roadmap::{LazyStats, Roadmap, DEFAULT_D};

@@ -51,7 +51,11 @@ impl MotionChecker {
                 reason: "must be positive and finite (rad)",
             });
         }
-        Ok(Self { arm, workspace, resolution })
+        Ok(Self {
+            arm,
+            workspace,
+            resolution,
+        })
     }
 
     /// The collision shapes.
@@ -70,7 +74,8 @@ impl MotionChecker {
     /// Whether `q` is valid: TCP inside the workspace and no contact with table or obstacle.
     #[inline]
     pub fn config_free(&self, q: &[f64; 3], obstacle: &Aabb) -> bool {
-        self.workspace.contains(&self.arm.robot().tcp_position(q)) && !self.arm.check(q, obstacle).is_collision()
+        self.workspace.contains(&self.arm.robot().tcp_position(q))
+            && !self.arm.check(q, obstacle).is_collision()
     }
 
     /// `M`, the number of sub-segments [`Self::segment_free`] splits `a → b` into (0 when
@@ -88,7 +93,13 @@ impl MotionChecker {
     /// Whether every interior checked configuration of the straight joint-space segment
     /// `a → b` is valid (see the type's docs for which are checked). The ends are not
     /// checked. Returns the number of configurations checked in `checks`.
-    pub fn segment_free_counted(&self, a: &[f64; 3], b: &[f64; 3], obstacle: &Aabb, checks: &mut usize) -> bool {
+    pub fn segment_free_counted(
+        &self,
+        a: &[f64; 3],
+        b: &[f64; 3],
+        obstacle: &Aabb,
+        checks: &mut usize,
+    ) -> bool {
         let m = self.subdivisions(a, b);
         for k in 1..m {
             let t = k as f64 / m as f64;

@@ -59,9 +59,19 @@ impl SilpPlanConfig {
     /// Checks every value; errors name the setting.
     pub fn validate(&self) -> Result<()> {
         check_distance(self.d)?;
-        let bad = |field, value: String, reason| Err(GraphError::InvalidConfig { field, value, reason });
+        let bad = |field, value: String, reason| {
+            Err(GraphError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
         if !(self.edge_resolution.is_finite() && self.edge_resolution > 0.0) {
-            return bad("edge_resolution", self.edge_resolution.to_string(), "must be positive and finite (rad)");
+            return bad(
+                "edge_resolution",
+                self.edge_resolution.to_string(),
+                "must be positive and finite (rad)",
+            );
         }
         self.reward.validate()?;
         self.workspace.validate_workspace()?;
@@ -127,11 +137,19 @@ impl SilpPlanner {
     pub fn new(robot: &RobotModel, cfg: SilpPlanConfig) -> Result<Self> {
         cfg.validate()?;
         let checker = if cfg.check_edges {
-            Some(MotionChecker::new(ArmCollision::new(robot)?, cfg.workspace, cfg.edge_resolution)?)
+            Some(MotionChecker::new(
+                ArmCollision::new(robot)?,
+                cfg.workspace,
+                cfg.edge_resolution,
+            )?)
         } else {
             None
         };
-        Ok(Self { robot: robot.clone(), cfg, checker })
+        Ok(Self {
+            robot: robot.clone(),
+            cfg,
+            checker,
+        })
     }
 
     /// The settings.
@@ -146,7 +164,12 @@ impl SilpPlanner {
 
     /// Checks the rows `rows` of `states` (one episode) and returns their end-effector
     /// positions by forward kinematics.
-    fn validate_rows(&self, states: &[f64], rows: std::ops::Range<usize>, episode: usize) -> Result<Vec<[f64; 3]>> {
+    fn validate_rows(
+        &self,
+        states: &[f64],
+        rows: std::ops::Range<usize>,
+        episode: usize,
+    ) -> Result<Vec<[f64; 3]>> {
         if rows.is_empty() {
             return Err(GraphError::EmptyEpisode { episode });
         }
@@ -156,23 +179,42 @@ impl SilpPlanner {
         for row in rows.clone() {
             let s = &states[row * STATE_DIM..(row + 1) * STATE_DIM];
             if let Some(col) = s.iter().position(|v| !v.is_finite()) {
-                return Err(GraphError::NonFiniteState { row, col, value: s[col] });
+                return Err(GraphError::NonFiniteState {
+                    row,
+                    col,
+                    value: s[col],
+                });
             }
             for (joint, lim) in limits.iter().enumerate() {
                 let value = s[joint];
                 if value < lim.lower || value > lim.upper {
-                    return Err(GraphError::JointOutOfLimits { row, joint, value, lower: lim.lower, upper: lim.upper });
+                    return Err(GraphError::JointOutOfLimits {
+                        row,
+                        joint,
+                        value,
+                        lower: lim.lower,
+                        upper: lim.upper,
+                    });
                 }
             }
             for col in OBSTACLE.start..GOAL.end {
                 if s[col] != first[col] {
-                    return Err(GraphError::EpisodeMismatch { row, col, value: s[col], first: first[col] });
+                    return Err(GraphError::EpisodeMismatch {
+                        row,
+                        col,
+                        value: s[col],
+                        first: first[col],
+                    });
                 }
             }
             let p = self.robot.tcp_position(&[s[0], s[1], s[2]]);
             let error = distance(&p, &s[EE]);
             if error > EE_TOLERANCE {
-                return Err(GraphError::InconsistentEe { row, error, tolerance: EE_TOLERANCE });
+                return Err(GraphError::InconsistentEe {
+                    row,
+                    error,
+                    tolerance: EE_TOLERANCE,
+                });
             }
             ee.push(p);
         }
@@ -255,7 +297,9 @@ impl SilpPlanner {
         };
         // The trajectory edges connect every pair of nodes, so A* always finds a path; the
         // raw segment stands in should it not.
-        let nodes: Vec<usize> = path.as_ref().map_or_else(|| (0..=g).collect(), |p| p.nodes.clone());
+        let nodes: Vec<usize> = path
+            .as_ref()
+            .map_or_else(|| (0..=g).collect(), |p| p.nodes.clone());
         plan.path_cost = path.as_ref().map_or(raw_cost, |p| p.cost);
         if self.checker.is_none() {
             plan.expanded = path.as_ref().map_or(0, |p| p.expanded);
@@ -266,8 +310,15 @@ impl SilpPlanner {
         };
         let tag = u32::try_from(episode).unwrap_or(u32::MAX);
         let mark = out.len();
-        let planned =
-            relabel_path(&self.robot, &start, nodes[1..].iter().map(|&i| joints(i)), &choice.goal, &self.cfg.reward, tag, out)?;
+        let planned = relabel_path(
+            &self.robot,
+            &start,
+            nodes[1..].iter().map(|&i| joints(i)),
+            &choice.goal,
+            &self.cfg.reward,
+            tag,
+            out,
+        )?;
         plan.source = DemoSource::Planned;
         plan.transitions = planned.transitions;
         let is_raw = nodes.len() == g + 1 && nodes.iter().enumerate().all(|(k, &i)| k == i);
@@ -276,7 +327,15 @@ impl SilpPlanner {
             return Ok(plan);
         }
         let mut raw_demo = DemoBatch::new();
-        let raw = relabel_path(&self.robot, &start, (1..=g).map(joints), &choice.goal, &self.cfg.reward, tag, &mut raw_demo)?;
+        let raw = relabel_path(
+            &self.robot,
+            &start,
+            (1..=g).map(joints),
+            &choice.goal,
+            &self.cfg.reward,
+            tag,
+            &mut raw_demo,
+        )?;
         // A demo is never longer than what the agent did, in steps or in end-effector path.
         if planned.transitions > raw.transitions || planned.ee_length > raw.ee_length {
             out.truncate(mark);
@@ -292,7 +351,12 @@ impl SilpPlanner {
     /// `reached` overrides the real-goal test (`None`: the last state within the success
     /// radius of the goal). The episode is tagged 0 and draws the `random` strategy from
     /// `split_seed(seed, 0)`.
-    pub fn plan_episode(&self, states: &[f64], reached: Option<bool>, out: &mut DemoBatch) -> Result<EpisodePlan> {
+    pub fn plan_episode(
+        &self,
+        states: &[f64],
+        reached: Option<bool>,
+        out: &mut DemoBatch,
+    ) -> Result<EpisodePlan> {
         let rows = check_rows(states)?;
         self.plan_rows(states, 0..rows, 0, reached, out)
     }
@@ -310,11 +374,18 @@ impl SilpPlanner {
         let rows = check_rows(states)?;
         let ee = self.validate_rows(states, 0..rows, 0)?;
         if goal_index >= rows {
-            return Err(GraphError::GoalIndexOutOfRange { index: goal_index, len: rows });
+            return Err(GraphError::GoalIndexOutOfRange {
+                index: goal_index,
+                len: rows,
+            });
         }
         if let Some(g) = goal {
             if let Some(k) = g.iter().position(|v| !v.is_finite()) {
-                return Err(GraphError::NonFiniteState { row: goal_index, col: GOAL.start + k, value: g[k] });
+                return Err(GraphError::NonFiniteState {
+                    row: goal_index,
+                    col: GOAL.start + k,
+                    value: g[k],
+                });
             }
         }
         let choice = GoalChoice {
@@ -334,7 +405,11 @@ impl SilpPlanner {
     ) -> Result<(DemoBatch, Vec<EpisodePlan>)> {
         let rows = check_rows(states)?;
         if offsets.len() < 2 {
-            return Err(GraphError::WrongLength { what: "offsets (episodes + 1)", expected: 2, got: offsets.len() });
+            return Err(GraphError::WrongLength {
+                what: "offsets (episodes + 1)",
+                expected: 2,
+                got: offsets.len(),
+            });
         }
         let n_eps = offsets.len() - 1;
         for (index, &offset) in offsets.iter().enumerate() {
@@ -343,12 +418,20 @@ impl SilpPlanner {
                 _ => offset >= offsets[index - 1] && offset <= rows,
             } && (index < n_eps || offset == rows);
             if !ok {
-                return Err(GraphError::InvalidOffsets { index, offset, rows });
+                return Err(GraphError::InvalidOffsets {
+                    index,
+                    offset,
+                    rows,
+                });
             }
         }
         if let Some(r) = reached {
             if r.len() != n_eps {
-                return Err(GraphError::WrongLength { what: "reached", expected: n_eps, got: r.len() });
+                return Err(GraphError::WrongLength {
+                    what: "reached",
+                    expected: n_eps,
+                    got: r.len(),
+                });
             }
         }
         let mut out = DemoBatch::new();
@@ -392,7 +475,11 @@ fn check_rows(states: &[f64]) -> Result<usize> {
 /// invalid settings. An episode of one state gives an empty demo ([`DemoSource::Empty`]).
 ///
 /// [`choose_goal`]: crate::choose_goal
-pub fn plan_demos(states: &[f64], robot: &RobotModel, cfg: &SilpPlanConfig) -> Result<(DemoBatch, EpisodePlan)> {
+pub fn plan_demos(
+    states: &[f64],
+    robot: &RobotModel,
+    cfg: &SilpPlanConfig,
+) -> Result<(DemoBatch, EpisodePlan)> {
     let planner = SilpPlanner::new(robot, cfg.clone())?;
     let mut out = DemoBatch::new();
     let plan = planner.plan_episode(states, None, &mut out)?;

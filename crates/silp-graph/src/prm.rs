@@ -43,7 +43,13 @@ pub struct PrmConfig {
 
 impl Default for PrmConfig {
     fn default() -> Self {
-        Self { samples: 500, k: 10, resolution: DEFAULT_RESOLUTION, workspace: WORKSPACE, seed: 0 }
+        Self {
+            samples: 500,
+            k: 10,
+            resolution: DEFAULT_RESOLUTION,
+            workspace: WORKSPACE,
+            seed: 0,
+        }
     }
 }
 
@@ -51,7 +57,11 @@ impl PrmConfig {
     /// Checks every value; errors name the setting.
     pub fn validate(&self) -> Result<()> {
         if self.k == 0 {
-            return Err(GraphError::InvalidConfig { field: "k", value: "0".into(), reason: "must be at least 1" });
+            return Err(GraphError::InvalidConfig {
+                field: "k",
+                value: "0".into(),
+                reason: "must be at least 1",
+            });
         }
         if !(self.resolution.is_finite() && self.resolution > 0.0) {
             return Err(GraphError::InvalidConfig {
@@ -147,9 +157,20 @@ fn joint_distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 
 /// Indices of the `k` points of `pts` nearest to `q` (excluding index `skip`), by brute
 /// force, nearest first.
-fn k_nearest(pts: &[[f64; 3]], q: &[f64; 3], k: usize, skip: Option<usize>, scratch: &mut Vec<(f64, usize)>) {
+fn k_nearest(
+    pts: &[[f64; 3]],
+    q: &[f64; 3],
+    k: usize,
+    skip: Option<usize>,
+    scratch: &mut Vec<(f64, usize)>,
+) {
     scratch.clear();
-    scratch.extend(pts.iter().enumerate().filter(|(i, _)| Some(*i) != skip).map(|(i, p)| (joint_distance(p, q), i)));
+    scratch.extend(
+        pts.iter()
+            .enumerate()
+            .filter(|(i, _)| Some(*i) != skip)
+            .map(|(i, p)| (joint_distance(p, q), i)),
+    );
     if scratch.len() > k {
         scratch.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0));
         scratch.truncate(k);
@@ -170,7 +191,8 @@ impl PrmPlanner {
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let mut nodes = Vec::new();
         for _ in 0..cfg.samples {
-            let q: [f64; 3] = std::array::from_fn(|j| rng.random_range(lim[j].lower..=lim[j].upper));
+            let q: [f64; 3] =
+                std::array::from_fn(|j| rng.random_range(lim[j].lower..=lim[j].upper));
             if checker.config_free(&q, &obstacle) {
                 nodes.push(q);
             }
@@ -183,10 +205,16 @@ impl PrmPlanner {
         }
         pairs.sort_unstable();
         pairs.dedup();
-        let mut stats = PrmStats { samples: cfg.samples, nodes: nodes.len(), candidate_edges: pairs.len(), ..PrmStats::default() };
+        let mut stats = PrmStats {
+            samples: cfg.samples,
+            nodes: nodes.len(),
+            candidate_edges: pairs.len(),
+            ..PrmStats::default()
+        };
         let mut edges = Vec::with_capacity(pairs.len());
         for &(i, j) in &pairs {
-            if checker.segment_free_counted(&nodes[i], &nodes[j], &obstacle, &mut stats.edge_checks) {
+            if checker.segment_free_counted(&nodes[i], &nodes[j], &obstacle, &mut stats.edge_checks)
+            {
                 edges.push((i, j, joint_distance(&nodes[i], &nodes[j])));
             }
         }
@@ -194,7 +222,14 @@ impl PrmPlanner {
         let adj = Adjacency::from_edges(nodes.len(), &edges);
         stats.build_time = t0.elapsed();
         log::debug!("PRM built: {stats:?}");
-        Ok(Self { checker, obstacle, k: cfg.k, nodes, adj, stats })
+        Ok(Self {
+            checker,
+            obstacle,
+            k: cfg.k,
+            nodes,
+            adj,
+            stats,
+        })
     }
 
     /// The roadmap's nodes (valid configurations).
@@ -230,7 +265,13 @@ impl PrmPlanner {
         let t0 = Instant::now();
         let robot = self.checker.arm().robot();
         robot.check_active(start)?;
-        let done = |outcome, goal_configs| Ok(PrmQuery { outcome, goal_configs, time: t0.elapsed() });
+        let done = |outcome, goal_configs| {
+            Ok(PrmQuery {
+                outcome,
+                goal_configs,
+                time: t0.elapsed(),
+            })
+        };
         if !self.checker.config_free(start, &self.obstacle) {
             return done(PrmOutcome::StartInvalid, 0);
         }
@@ -238,8 +279,11 @@ impl PrmPlanner {
         if branches.is_empty() {
             return done(PrmOutcome::GoalUnreachable, 0);
         }
-        let goals: Vec<[f64; 3]> =
-            branches.iter().map(|b| b.joints).filter(|q| self.checker.config_free(q, &self.obstacle)).collect();
+        let goals: Vec<[f64; 3]> = branches
+            .iter()
+            .map(|b| b.joints)
+            .filter(|q| self.checker.config_free(q, &self.obstacle))
+            .collect();
         if goals.is_empty() {
             return done(PrmOutcome::GoalInvalid, 0);
         }
@@ -247,7 +291,11 @@ impl PrmPlanner {
         let n = self.nodes.len();
         let s_id = n;
         let mut extra: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n + 1 + goals.len()];
-        let connect = |extra: &mut Vec<Vec<(usize, f64)>>, a: usize, qa: &[f64; 3], b: usize, qb: &[f64; 3]| {
+        let connect = |extra: &mut Vec<Vec<(usize, f64)>>,
+                       a: usize,
+                       qa: &[f64; 3],
+                       b: usize,
+                       qb: &[f64; 3]| {
             if self.checker.segment_free(qa, qb, &self.obstacle) {
                 let c = joint_distance(qa, qb);
                 extra[a].push((b, c));
@@ -255,11 +303,25 @@ impl PrmPlanner {
             }
         };
         // Start: k nearest among roadmap nodes and goal configurations together.
-        let mut cands: Vec<(f64, usize)> = self.nodes.iter().enumerate().map(|(i, p)| (joint_distance(p, start), i)).collect();
-        cands.extend(goals.iter().enumerate().map(|(g, q)| (joint_distance(q, start), n + 1 + g)));
+        let mut cands: Vec<(f64, usize)> = self
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (joint_distance(p, start), i))
+            .collect();
+        cands.extend(
+            goals
+                .iter()
+                .enumerate()
+                .map(|(g, q)| (joint_distance(q, start), n + 1 + g)),
+        );
         cands.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for &(_, j) in cands.iter().take(self.k) {
-            let qj = if j < n { self.nodes[j] } else { goals[j - n - 1] };
+            let qj = if j < n {
+                self.nodes[j]
+            } else {
+                goals[j - n - 1]
+            };
             connect(&mut extra, s_id, start, j, &qj);
         }
         let mut scratch = Vec::new();
@@ -269,11 +331,30 @@ impl PrmPlanner {
                 connect(&mut extra, n + 1 + g, q, j, &self.nodes[j]);
             }
         }
-        let graph = QueryGraph { base: &self.adj, extra: &extra };
-        let pos = |i: usize| if i < n { self.nodes[i] } else if i == s_id { *start } else { goals[i - n - 1] };
-        let h = |i: usize| goals.iter().map(|g| joint_distance(&pos(i), g)).fold(f64::INFINITY, f64::min);
+        let graph = QueryGraph {
+            base: &self.adj,
+            extra: &extra,
+        };
+        let pos = |i: usize| {
+            if i < n {
+                self.nodes[i]
+            } else if i == s_id {
+                *start
+            } else {
+                goals[i - n - 1]
+            }
+        };
+        let h = |i: usize| {
+            goals
+                .iter()
+                .map(|g| joint_distance(&pos(i), g))
+                .fold(f64::INFINITY, f64::min)
+        };
         let outcome = match astar(&graph, s_id, |i| i > s_id, h) {
-            Some(p) => PrmOutcome::Found(PrmPath { waypoints: p.nodes.iter().map(|&i| pos(i)).collect(), cost: p.cost }),
+            Some(p) => PrmOutcome::Found(PrmPath {
+                waypoints: p.nodes.iter().map(|&i| pos(i)).collect(),
+                cost: p.cost,
+            }),
             None => PrmOutcome::NoPath,
         };
         done(outcome, goals.len())
@@ -316,7 +397,8 @@ pub fn prm_actions(path: &[[f64; 3]]) -> Vec<[f64; 3]> {
         if steps == 0 || !m.is_finite() {
             continue;
         }
-        let a: [f64; 3] = std::array::from_fn(|k| (delta[k] / (steps as f64 * ACTION_SCALE)).clamp(-1.0, 1.0));
+        let a: [f64; 3] =
+            std::array::from_fn(|k| (delta[k] / (steps as f64 * ACTION_SCALE)).clamp(-1.0, 1.0));
         out.extend(std::iter::repeat_n(a, steps));
     }
     out

@@ -64,10 +64,20 @@ pub fn relabel_path(
     for (row, target) in waypoints.into_iter().enumerate() {
         for (joint, (&value, lim)) in target.iter().zip(limits.iter()).enumerate() {
             if !value.is_finite() {
-                return Err(GraphError::NonFiniteState { row, col: joint, value });
+                return Err(GraphError::NonFiniteState {
+                    row,
+                    col: joint,
+                    value,
+                });
             }
             if value < lim.lower || value > lim.upper {
-                return Err(GraphError::JointOutOfLimits { row, joint, value, lower: lim.lower, upper: lim.upper });
+                return Err(GraphError::JointOutOfLimits {
+                    row,
+                    joint,
+                    value,
+                    lower: lim.lower,
+                    upper: lim.upper,
+                });
             }
         }
         // Each step outside the box shrinks max|a| by more than 1/2, so this many steps
@@ -93,7 +103,14 @@ pub fn relabel_path(
             let next = robot.f_s(&s, &step);
             let ee_next = &next[EE];
             let done = reward.is_success(ee_next, goal);
-            out.push(&s, &step, reward.reward(ee_next, goal, false), &next, done, episode);
+            out.push(
+                &s,
+                &step,
+                reward.reward(ee_next, goal, false),
+                &next,
+                done,
+                episode,
+            );
             stats.transitions += 1;
             stats.ee_length += distance(&s[EE], ee_next);
             s = next;

@@ -63,7 +63,11 @@ impl Roadmap {
         check_distance(d)?;
         for (row, p) in ee.iter().enumerate() {
             if let Some(k) = p.iter().position(|v| !v.is_finite()) {
-                return Err(GraphError::NonFiniteState { row, col: 3 + k, value: p[k] });
+                return Err(GraphError::NonFiniteState {
+                    row,
+                    col: 3 + k,
+                    value: p[k],
+                });
             }
         }
         Ok(Self { ee: ee.to_vec(), d })
@@ -108,7 +112,9 @@ impl Roadmap {
     pub fn edges(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
         let n = self.ee.len();
         (0..n).flat_map(move |i| {
-            (i + 1..n).filter(move |&j| self.has_edge(i, j)).map(move |j| (i, j, dist2(&self.ee[i], &self.ee[j]).sqrt()))
+            (i + 1..n)
+                .filter(move |&j| self.has_edge(i, j))
+                .map(move |j| (i, j, dist2(&self.ee[i], &self.ee[j]).sqrt()))
         })
     }
 
@@ -122,7 +128,12 @@ impl Roadmap {
     /// one trajectory: the trajectory edges connect them).
     pub fn shortest_path(&self, start: usize, goal: usize) -> Option<Path> {
         let g = *self.ee.get(goal)?;
-        astar(self, start, |u| u == goal, |u| dist2(&self.ee[u], &g).sqrt())
+        astar(
+            self,
+            start,
+            |u| u == goal,
+            |u| dist2(&self.ee[u], &g).sqrt(),
+        )
     }
 
     /// A* from `start` to `goal` that only trusts proximity edges `valid` accepts, checked
@@ -144,8 +155,16 @@ impl Roadmap {
         let mut verdicts: HashMap<usize, bool> = HashMap::new();
         loop {
             stats.searches += 1;
-            let masked = Masked { map: self, verdicts: &verdicts };
-            let Some(path) = astar(&masked, start, |u| u == goal, |u| dist2(&self.ee[u], &g).sqrt()) else {
+            let masked = Masked {
+                map: self,
+                verdicts: &verdicts,
+            };
+            let Some(path) = astar(
+                &masked,
+                start,
+                |u| u == goal,
+                |u| dist2(&self.ee[u], &g).sqrt(),
+            ) else {
                 return (None, stats);
             };
             stats.expanded += path.expanded;

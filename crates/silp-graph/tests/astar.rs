@@ -6,12 +6,18 @@ use silp_graph::{astar, dijkstra, Adjacency, Path};
 /// A random geometric graph: `n` points in the unit cube, each pair joined with probability
 /// `p` at a cost of at least their distance (so the distance heuristic is consistent).
 fn random_graph(rng: &mut ChaCha8Rng, n: usize, p: f64) -> (Vec<[f64; 3]>, Adjacency) {
-    let pts: Vec<[f64; 3]> = (0..n).map(|_| std::array::from_fn(|_| rng.random::<f64>())).collect();
+    let pts: Vec<[f64; 3]> = (0..n)
+        .map(|_| std::array::from_fn(|_| rng.random::<f64>()))
+        .collect();
     let mut edges = Vec::new();
     for i in 0..n {
         for j in i..n {
             if rng.random::<f64>() < p {
-                let stretch = if rng.random::<bool>() { 1.0 } else { 1.0 + rng.random::<f64>() };
+                let stretch = if rng.random::<bool>() {
+                    1.0
+                } else {
+                    1.0 + rng.random::<f64>()
+                };
                 edges.push((i, j, distance(&pts[i], &pts[j]) * stretch));
             }
         }
@@ -27,7 +33,10 @@ fn check_path(adj: &Adjacency, p: &Path, start: usize, goal: usize) {
     for (k, &id) in p.edges.iter().enumerate() {
         let (i, j, c) = adj.edge(id).unwrap();
         let (a, b) = (p.nodes[k], p.nodes[k + 1]);
-        assert!((i, j) == (a, b) || (i, j) == (b, a), "edge {id} = {i}-{j} does not join {a}-{b}");
+        assert!(
+            (i, j) == (a, b) || (i, j) == (b, a),
+            "edge {id} = {i}-{j} does not join {a}-{b}"
+        );
         cost += c;
     }
     assert!((cost - p.cost).abs() < 1e-12);
@@ -46,17 +55,28 @@ fn astar_matches_dijkstra_on_random_graphs() {
         let d = dijkstra(&adj, s, g);
         match (&a, &d) {
             (Some(a), Some(d)) => {
-                assert!((a.cost - d.cost).abs() < 1e-9, "trial {trial}: A* {} vs Dijkstra {}", a.cost, d.cost);
+                assert!(
+                    (a.cost - d.cost).abs() < 1e-9,
+                    "trial {trial}: A* {} vs Dijkstra {}",
+                    a.cost,
+                    d.cost
+                );
                 check_path(&adj, a, s, g);
                 check_path(&adj, d, s, g);
-                assert!(a.expanded <= d.expanded + 1, "A* expands no more than Dijkstra (ties aside)");
+                assert!(
+                    a.expanded <= d.expanded + 1,
+                    "A* expands no more than Dijkstra (ties aside)"
+                );
                 found += 1;
             }
             (None, None) => missing += 1,
             _ => panic!("trial {trial}: A* {a:?} vs Dijkstra {d:?}"),
         }
     }
-    assert!(found > 100 && missing > 30, "both cases covered: {found} found, {missing} without a path");
+    assert!(
+        found > 100 && missing > 30,
+        "both cases covered: {found} found, {missing} without a path"
+    );
 }
 
 #[test]

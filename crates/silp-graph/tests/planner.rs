@@ -3,14 +3,19 @@ use std::f64::consts::PI;
 use proptest::prelude::*;
 use silp_env::{distance, RewardConfig};
 use silp_graph::{
-    plan_demos, plan_demos_batch, DemoBatch, DemoSource, GraphError, HindsightStrategy, SilpPlanConfig, SilpPlanner,
+    plan_demos, plan_demos_batch, DemoBatch, DemoSource, GraphError, HindsightStrategy,
+    SilpPlanConfig, SilpPlanner,
 };
 use silp_kin::{RobotModel, STATE_DIM};
 
 use crate::support::{check_demo, random_episode, state, states, FAR_BOX};
 
 fn strategies() -> [HindsightStrategy; 3] {
-    [HindsightStrategy::Final, HindsightStrategy::Closest, HindsightStrategy::Random]
+    [
+        HindsightStrategy::Final,
+        HindsightStrategy::Closest,
+        HindsightStrategy::Random,
+    ]
 }
 
 #[test]
@@ -23,18 +28,29 @@ fn random_task2_episodes_plan_with_consistent_demos() {
         reached += done as usize;
         for strategy in strategies() {
             for check_edges in [false, true] {
-                let cfg = SilpPlanConfig { strategy, check_edges, seed, ..SilpPlanConfig::default() };
+                let cfg = SilpPlanConfig {
+                    strategy,
+                    check_edges,
+                    seed,
+                    ..SilpPlanConfig::default()
+                };
                 let (demo, plan) = plan_demos(&ep, &robot, &cfg).unwrap();
                 assert_eq!(plan.states * STATE_DIM, ep.len());
                 assert_eq!(plan.transitions, demo.len());
                 assert_eq!(plan.relabelled, !done);
                 if !done {
                     let g = plan.goal_index;
-                    assert_eq!(plan.goal, robot.tcp_position(&[ep[g * 15], ep[g * 15 + 1], ep[g * 15 + 2]]));
+                    assert_eq!(
+                        plan.goal,
+                        robot.tcp_position(&[ep[g * 15], ep[g * 15 + 1], ep[g * 15 + 2]])
+                    );
                 } else {
                     assert_eq!(&plan.goal[..], &ep[12..15]);
                 }
-                assert!(plan.path_cost <= plan.raw_cost + 1e-12, "A* is no longer than the trajectory");
+                assert!(
+                    plan.path_cost <= plan.raw_cost + 1e-12,
+                    "A* is no longer than the trajectory"
+                );
                 if !check_edges {
                     assert_eq!(plan.edges_checked, 0);
                 }
@@ -54,7 +70,10 @@ fn checked_edges_never_cross_the_obstacle() {
     // With check_edges, every demo state is valid in the env's sense.
     let robot = RobotModel::default();
     let arm = silp_env::ArmCollision::new(&robot).unwrap();
-    let cfg = SilpPlanConfig { check_edges: true, ..SilpPlanConfig::default() };
+    let cfg = SilpPlanConfig {
+        check_edges: true,
+        ..SilpPlanConfig::default()
+    };
     let mut rejected = 0;
     for seed in 100..130 {
         let (ep, _) = random_episode(seed);
@@ -64,8 +83,14 @@ fn checked_edges_never_cross_the_obstacle() {
         for t in 0..demo.len() {
             let s = demo.next_obs_row(t).unwrap();
             let q = [s[0], s[1], s[2]];
-            assert!(!arm.check(&q, &obstacle).is_collision(), "seed {seed}: demo state {t} collides");
-            assert!(cfg.workspace.contains(&robot.tcp_position(&q)), "seed {seed}: demo state {t} leaves the workspace");
+            assert!(
+                !arm.check(&q, &obstacle).is_collision(),
+                "seed {seed}: demo state {t} collides"
+            );
+            assert!(
+                cfg.workspace.contains(&robot.tcp_position(&q)),
+                "seed {seed}: demo state {t} leaves the workspace"
+            );
         }
     }
     eprintln!("{rejected} proximity edges rejected over 30 episodes");
@@ -82,7 +107,11 @@ fn batch_equals_episodes_planned_one_by_one() {
         offsets.push(all.len() / STATE_DIM);
     }
     for strategy in strategies() {
-        let cfg = SilpPlanConfig { strategy, seed: 42, ..SilpPlanConfig::default() };
+        let cfg = SilpPlanConfig {
+            strategy,
+            seed: 42,
+            ..SilpPlanConfig::default()
+        };
         let (batch, plans) = plan_demos_batch(&all, &offsets, None, &robot, &cfg).unwrap();
         let (again, _) = plan_demos_batch(&all, &offsets, None, &robot, &cfg).unwrap();
         assert_eq!(batch, again, "deterministic");
@@ -103,7 +132,9 @@ fn batch_equals_episodes_planned_one_by_one() {
     let cfg = SilpPlanConfig::default();
     let flags = vec![true; eps.len()];
     let (_, plans) = plan_demos_batch(&all, &offsets, Some(&flags), &robot, &cfg).unwrap();
-    assert!(plans.iter().all(|p| !p.relabelled && p.goal_index + 1 == p.states));
+    assert!(plans
+        .iter()
+        .all(|p| !p.relabelled && p.goal_index + 1 == p.states));
 }
 
 #[test]
@@ -122,38 +153,90 @@ fn plan_to_a_chosen_goal_node() {
     assert_eq!((plan.source, plan.transitions), (DemoSource::Empty, 0));
     let rows = ep.len() / STATE_DIM;
     let e = planner.plan_to(&ep, rows, None, &mut out).unwrap_err();
-    assert!(matches!(e, GraphError::GoalIndexOutOfRange { index, len } if index == rows && len == rows), "{e}");
+    assert!(
+        matches!(e, GraphError::GoalIndexOutOfRange { index, len } if index == rows && len == rows),
+        "{e}"
+    );
 }
 
 #[test]
 fn bad_inputs_give_named_errors() {
     let robot = RobotModel::default();
     let cfg = SilpPlanConfig::default();
-    let good = states(&robot, &[[0.0, -1.5, 1.5], [0.1, -1.5, 1.5]], FAR_BOX, [0.0, 0.7, 0.5]);
+    let good = states(
+        &robot,
+        &[[0.0, -1.5, 1.5], [0.1, -1.5, 1.5]],
+        FAR_BOX,
+        [0.0, 0.7, 0.5],
+    );
 
-    assert!(matches!(plan_demos(&[], &robot, &cfg), Err(GraphError::EmptyEpisode { episode: 0 })));
-    assert!(matches!(plan_demos(&good[..20], &robot, &cfg), Err(GraphError::WrongLength { got: 20, .. })));
+    assert!(matches!(
+        plan_demos(&[], &robot, &cfg),
+        Err(GraphError::EmptyEpisode { episode: 0 })
+    ));
+    assert!(matches!(
+        plan_demos(&good[..20], &robot, &cfg),
+        Err(GraphError::WrongLength { got: 20, .. })
+    ));
     let mut nan = good.clone();
     nan[15 + 7] = f64::NAN;
-    assert!(matches!(plan_demos(&nan, &robot, &cfg), Err(GraphError::NonFiniteState { row: 1, col: 7, .. })));
+    assert!(matches!(
+        plan_demos(&nan, &robot, &cfg),
+        Err(GraphError::NonFiniteState { row: 1, col: 7, .. })
+    ));
     let mut inf = good.clone();
     inf[2] = f64::NEG_INFINITY;
-    assert!(matches!(plan_demos(&inf, &robot, &cfg), Err(GraphError::NonFiniteState { row: 0, col: 2, .. })));
+    assert!(matches!(
+        plan_demos(&inf, &robot, &cfg),
+        Err(GraphError::NonFiniteState { row: 0, col: 2, .. })
+    ));
     for d in [0.0, -1.0, f64::NAN] {
         let c = SilpPlanConfig { d, ..cfg.clone() };
-        assert!(matches!(plan_demos(&good, &robot, &c), Err(GraphError::InvalidDistance { .. })), "{d}");
+        assert!(
+            matches!(
+                plan_demos(&good, &robot, &c),
+                Err(GraphError::InvalidDistance { .. })
+            ),
+            "{d}"
+        );
     }
-    let c = SilpPlanConfig { edge_resolution: 0.0, ..cfg.clone() };
-    assert!(matches!(plan_demos(&good, &robot, &c), Err(GraphError::InvalidConfig { field: "edge_resolution", .. })));
+    let c = SilpPlanConfig {
+        edge_resolution: 0.0,
+        ..cfg.clone()
+    };
+    assert!(matches!(
+        plan_demos(&good, &robot, &c),
+        Err(GraphError::InvalidConfig {
+            field: "edge_resolution",
+            ..
+        })
+    ));
     let mut lim = good.clone();
     lim[15 + 1] = 0.5; // shoulder lift above its upper limit 0
-    assert!(matches!(plan_demos(&lim, &robot, &cfg), Err(GraphError::JointOutOfLimits { row: 1, joint: 1, .. })));
+    assert!(matches!(
+        plan_demos(&lim, &robot, &cfg),
+        Err(GraphError::JointOutOfLimits {
+            row: 1,
+            joint: 1,
+            ..
+        })
+    ));
     let mut ee = good.clone();
     ee[15 + 4] += 0.01;
-    assert!(matches!(plan_demos(&ee, &robot, &cfg), Err(GraphError::InconsistentEe { row: 1, .. })));
+    assert!(matches!(
+        plan_demos(&ee, &robot, &cfg),
+        Err(GraphError::InconsistentEe { row: 1, .. })
+    ));
     let mut mixed = good.clone();
     mixed[15 + 13] += 0.1;
-    assert!(matches!(plan_demos(&mixed, &robot, &cfg), Err(GraphError::EpisodeMismatch { row: 1, col: 13, .. })));
+    assert!(matches!(
+        plan_demos(&mixed, &robot, &cfg),
+        Err(GraphError::EpisodeMismatch {
+            row: 1,
+            col: 13,
+            ..
+        })
+    ));
 
     // Batches.
     let two: Vec<f64> = good.iter().chain(&good).copied().collect();
@@ -161,15 +244,34 @@ fn bad_inputs_give_named_errors() {
     assert!(matches!(e, GraphError::EmptyEpisode { episode: 1 }), "{e}");
     for offsets in [&[0, 3, 2, 4][..], &[1, 4], &[0, 2, 3], &[0, 5]] {
         let e = plan_demos_batch(&two, offsets, None, &robot, &cfg).unwrap_err();
-        assert!(matches!(e, GraphError::InvalidOffsets { .. }), "{offsets:?}: {e}");
+        assert!(
+            matches!(e, GraphError::InvalidOffsets { .. }),
+            "{offsets:?}: {e}"
+        );
     }
-    assert!(matches!(plan_demos_batch(&two, &[0], None, &robot, &cfg), Err(GraphError::WrongLength { .. })));
+    assert!(matches!(
+        plan_demos_batch(&two, &[0], None, &robot, &cfg),
+        Err(GraphError::WrongLength { .. })
+    ));
     let e = plan_demos_batch(&two, &[0, 2, 4], Some(&[true]), &robot, &cfg).unwrap_err();
-    assert!(matches!(e, GraphError::WrongLength { what: "reached", expected: 2, got: 1 }), "{e}");
+    assert!(
+        matches!(
+            e,
+            GraphError::WrongLength {
+                what: "reached",
+                expected: 2,
+                got: 1
+            }
+        ),
+        "{e}"
+    );
     let mut nan2 = two.clone();
     nan2[3 * 15] = f64::NAN;
     let e = plan_demos_batch(&nan2, &[0, 2, 4], None, &robot, &cfg).unwrap_err();
-    assert!(matches!(e, GraphError::NonFiniteState { row: 3, col: 0, .. }), "rows count the whole buffer: {e}");
+    assert!(
+        matches!(e, GraphError::NonFiniteState { row: 3, col: 0, .. }),
+        "rows count the whole buffer: {e}"
+    );
     // Messages carry the numbers.
     assert!(e.to_string().contains("row 3"), "{e}");
 }
@@ -192,7 +294,11 @@ fn one_state_and_reached_goal_episodes() {
     assert!(!plan.relabelled);
     assert_eq!(plan.goal, goal);
     assert!(demo.dones[demo.len() - 1]);
-    assert!(demo.rewards.iter().zip(&demo.dones).all(|(r, d)| (*r == 1.0) == *d));
+    assert!(demo
+        .rewards
+        .iter()
+        .zip(&demo.dones)
+        .all(|(r, d)| (*r == 1.0) == *d));
     check_demo(&robot, &ep, &plan, &demo, 0, true);
 }
 
@@ -259,21 +365,39 @@ fn check_edges_rejects_a_shortcut_through_the_obstacle() {
     // and the end are neighbours, but the arm would sweep through the box between them.
     let robot = RobotModel::default();
     let obstacle = silp_env::Aabb::from_center_size([0.35, 0.1, 0.1], [0.2, 0.1, 0.2]);
-    let ees = [[0.35, -0.05, 0.05], [0.35, -0.05, 0.35], [0.35, 0.1, 0.35], [0.35, 0.25, 0.35], [0.35, 0.25, 0.05]];
-    let js: Vec<[f64; 3]> = ees.iter().map(|p| robot.ik_gripper_down(p).unwrap()[0].joints).collect();
+    let ees = [
+        [0.35, -0.05, 0.05],
+        [0.35, -0.05, 0.35],
+        [0.35, 0.1, 0.35],
+        [0.35, 0.25, 0.35],
+        [0.35, 0.25, 0.05],
+    ];
+    let js: Vec<[f64; 3]> = ees
+        .iter()
+        .map(|p| robot.ik_gripper_down(p).unwrap()[0].joints)
+        .collect();
     let arm = silp_env::ArmCollision::new(&robot).unwrap();
     assert!(js.iter().all(|q| !arm.check(q, &obstacle).is_collision()));
     let ep = states(&robot, &js, obstacle.to_paper(), [0.0, 0.7, 0.5]);
-    let loose = SilpPlanConfig { d: 1.0, ..SilpPlanConfig::default() };
+    let loose = SilpPlanConfig {
+        d: 1.0,
+        ..SilpPlanConfig::default()
+    };
     let (_, plan) = plan_demos(&ep, &robot, &loose).unwrap();
     assert_eq!(plan.path, vec![0, 4], "unchecked, the shortcut is taken");
-    let checked = SilpPlanConfig { check_edges: true, ..loose };
+    let checked = SilpPlanConfig {
+        check_edges: true,
+        ..loose
+    };
     let (demo, plan) = plan_demos(&ep, &robot, &checked).unwrap();
     assert!(plan.edges_rejected >= 1, "{plan:?}");
     assert_ne!(plan.path, vec![0, 4]);
     for t in 0..demo.len() {
         let s = demo.next_obs_row(t).unwrap();
-        assert!(!arm.check(&[s[0], s[1], s[2]], &obstacle).is_collision(), "demo state {t} collides");
+        assert!(
+            !arm.check(&[s[0], s[1], s[2]], &obstacle).is_collision(),
+            "demo state {t} collides"
+        );
     }
     check_demo(&robot, &ep, &plan, &demo, 0, false);
 }

@@ -27,10 +27,21 @@ fn dense_free(arm: &ArmCollision, obstacle: &Aabb, a: &[f64; 3], b: &[f64; 3], s
 fn prm_paths_are_collision_free_and_found_on_most_task2_episodes() {
     let (arm, eps) = task2_episodes(30, 1);
     let robot: &RobotModel = arm.robot();
-    let cfg = PrmConfig { samples: 600, ..PrmConfig::default() };
+    let cfg = PrmConfig {
+        samples: 600,
+        ..PrmConfig::default()
+    };
     let mut found = 0;
     for (e, ep) in eps.iter().enumerate() {
-        let prm = PrmPlanner::build(&arm, ep.obstacle, &PrmConfig { seed: e as u64, ..cfg.clone() }).unwrap();
+        let prm = PrmPlanner::build(
+            &arm,
+            ep.obstacle,
+            &PrmConfig {
+                seed: e as u64,
+                ..cfg.clone()
+            },
+        )
+        .unwrap();
         let st = prm.stats();
         assert_eq!(st.samples, 600);
         assert!(st.nodes > 0 && st.edges <= st.candidate_edges);
@@ -44,10 +55,16 @@ fn prm_paths_are_collision_free_and_found_on_most_task2_episodes() {
         found += 1;
         let w = &path.waypoints;
         assert_eq!(w[0], ep.start_joints);
-        assert!(distance(&robot.tcp_position(&w[w.len() - 1]), &ep.goal) < 1e-9, "ends at the goal");
+        assert!(
+            distance(&robot.tcp_position(&w[w.len() - 1]), &ep.goal) < 1e-9,
+            "ends at the goal"
+        );
         let mut cost = 0.0;
         for s in w.windows(2) {
-            assert!(dense_free(&arm, &ep.obstacle, &s[0], &s[1], 0.005), "episode {e}: segment collides");
+            assert!(
+                dense_free(&arm, &ep.obstacle, &s[0], &s[1], 0.005),
+                "episode {e}: segment collides"
+            );
             cost += distance(&s[0], &s[1]);
         }
         assert!((cost - path.cost).abs() < 1e-9);
@@ -59,7 +76,10 @@ fn prm_paths_are_collision_free_and_found_on_most_task2_episodes() {
         for a in &actions {
             assert!(a.iter().all(|v| (-1.0..=1.0).contains(v)));
             q = robot.step_joints(&q, a);
-            assert!(prm.checker().config_free(&q, &ep.obstacle), "episode {e}: the expert collides");
+            assert!(
+                prm.checker().config_free(&q, &ep.obstacle),
+                "episode {e}: the expert collides"
+            );
             if next < w.len() && distance(&q, &w[next]) < 1e-9 {
                 next += 1;
             }
@@ -68,12 +88,21 @@ fn prm_paths_are_collision_free_and_found_on_most_task2_episodes() {
     }
     // With the pan limited to [−π/2, π] every valid configuration is in one connected set
     // (docs/DESIGN.md), so the PRM should solve nearly every episode.
-    assert!(found * 10 >= eps.len() * 9, "PRM solved only {found} of {} Task 2 episodes", eps.len());
+    assert!(
+        found * 10 >= eps.len() * 9,
+        "PRM solved only {found} of {} Task 2 episodes",
+        eps.len()
+    );
 }
 
 #[test]
 fn prm_actions_split_segments_evenly() {
-    let a = prm_actions(&[[0.0, 0.0, 0.0], [0.3, -0.1, 0.0], [0.3, -0.1, 0.0], [0.3, -0.1, 0.125]]);
+    let a = prm_actions(&[
+        [0.0, 0.0, 0.0],
+        [0.3, -0.1, 0.0],
+        [0.3, -0.1, 0.0],
+        [0.3, -0.1, 0.125],
+    ]);
     assert_eq!(a.len(), 3 + 1);
     for s in &a[..3] {
         assert!((s[0] - 0.8).abs() < 1e-12 && (s[1] + 0.8 / 3.0).abs() < 1e-12 && s[2] == 0.0);
@@ -92,19 +121,57 @@ fn prm_query_outcomes_and_errors() {
     // A start configuration inside the table.
     let low = [0.0, -0.1, 0.1];
     assert!(!prm.checker().config_free(&low, &ep.obstacle));
-    assert_eq!(prm.query(&low, &ep.goal).unwrap().outcome, PrmOutcome::StartInvalid);
-    assert!(matches!(prm.query(&[f64::NAN, 0.0, 0.0], &ep.goal), Err(GraphError::Kin(_))));
-    assert!(matches!(prm.query(&[0.0, 1.0, 0.0], &ep.goal), Err(GraphError::Kin(_))));
-    assert!(matches!(prm.query(&ep.start_joints, &[f64::NAN, 0.0, 0.0]), Err(GraphError::Kin(_))));
+    assert_eq!(
+        prm.query(&low, &ep.goal).unwrap().outcome,
+        PrmOutcome::StartInvalid
+    );
+    assert!(matches!(
+        prm.query(&[f64::NAN, 0.0, 0.0], &ep.goal),
+        Err(GraphError::Kin(_))
+    ));
+    assert!(matches!(
+        prm.query(&[0.0, 1.0, 0.0], &ep.goal),
+        Err(GraphError::Kin(_))
+    ));
+    assert!(matches!(
+        prm.query(&ep.start_joints, &[f64::NAN, 0.0, 0.0]),
+        Err(GraphError::Kin(_))
+    ));
     // An empty roadmap still connects start and goal directly when the segment is free.
-    let empty = PrmPlanner::build(&arm, ep.obstacle, &PrmConfig { samples: 0, ..PrmConfig::default() }).unwrap();
+    let empty = PrmPlanner::build(
+        &arm,
+        ep.obstacle,
+        &PrmConfig {
+            samples: 0,
+            ..PrmConfig::default()
+        },
+    )
+    .unwrap();
     let q = empty.query(&ep.start_joints, &ep.goal).unwrap();
-    assert!(matches!(q.outcome, PrmOutcome::Found(_) | PrmOutcome::NoPath));
+    assert!(matches!(
+        q.outcome,
+        PrmOutcome::Found(_) | PrmOutcome::NoPath
+    ));
     for (cfg, field) in [
-        (PrmConfig { k: 0, ..PrmConfig::default() }, "k"),
-        (PrmConfig { resolution: -1.0, ..PrmConfig::default() }, "resolution"),
+        (
+            PrmConfig {
+                k: 0,
+                ..PrmConfig::default()
+            },
+            "k",
+        ),
+        (
+            PrmConfig {
+                resolution: -1.0,
+                ..PrmConfig::default()
+            },
+            "resolution",
+        ),
     ] {
         let e = PrmPlanner::build(&arm, ep.obstacle, &cfg).unwrap_err();
-        assert!(matches!(e, GraphError::InvalidConfig { field: f, .. } if f == field), "{e}");
+        assert!(
+            matches!(e, GraphError::InvalidConfig { field: f, .. } if f == field),
+            "{e}"
+        );
     }
 }

@@ -40,13 +40,19 @@ fn edges_are_the_trajectory_plus_pairs_closer_than_d() {
         for (i, j, c) in r.edges() {
             assert!(i < j && r.has_edge(j, i));
             assert_eq!(r.is_trajectory_edge(i, j), j == i + 1);
-            assert!((c - distance(&ee[i], &ee[j])).abs() < 1e-15, "cost is the ee distance");
+            assert!(
+                (c - distance(&ee[i], &ee[j])).abs() < 1e-15,
+                "cost is the ee distance"
+            );
         }
         // The search sees exactly these edges, from both ends, with unique ids.
         let mut seen = BTreeSet::new();
         for u in 0..n {
             r.for_each_neighbor(u, |v, c, id| {
-                assert!(want.contains(&(u.min(v), u.max(v))), "{u}-{v} is not an edge");
+                assert!(
+                    want.contains(&(u.min(v), u.max(v))),
+                    "{u}-{v} is not an edge"
+                );
                 assert_eq!(id, r.edge_id(u, v));
                 assert!((c - distance(&ee[u], &ee[v])).abs() < 1e-15);
                 seen.insert((u.min(v), u.max(v)));
@@ -73,10 +79,19 @@ fn long_transitions_are_kept() {
 fn bad_inputs() {
     let ee = [[0.0; 3]; 3];
     for d in [0.0, -0.1, f64::NAN, f64::INFINITY] {
-        assert!(matches!(Roadmap::build(&ee, d), Err(GraphError::InvalidDistance { .. })), "{d}");
+        assert!(
+            matches!(
+                Roadmap::build(&ee, d),
+                Err(GraphError::InvalidDistance { .. })
+            ),
+            "{d}"
+        );
     }
     let bad = [[0.0; 3], [0.0, f64::NAN, 0.0]];
-    assert!(matches!(Roadmap::build(&bad, 0.1), Err(GraphError::NonFiniteState { row: 1, col: 4, .. })));
+    assert!(matches!(
+        Roadmap::build(&bad, 0.1),
+        Err(GraphError::NonFiniteState { row: 1, col: 4, .. })
+    ));
     let r = Roadmap::build(&ee, 0.1).unwrap();
     assert!(r.shortest_path(0, 3).is_none());
 }
@@ -91,22 +106,41 @@ fn lazy_checked_search_equals_eager_pruning() {
         let salt: u64 = rng.random();
         let verdict = |i: usize, j: usize| {
             let (a, b) = (i.min(j) as u64, i.max(j) as u64);
-            (a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9) ^ salt) % 3 != 0
+            (a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9) ^ salt)
+                % 3
+                != 0
         };
         let goal = rng.random_range(1..80);
         let mut calls = BTreeSet::new();
         let (lazy, stats) = r.shortest_path_checked(0, goal, |i, j| {
-            assert!(calls.insert((i.min(j), i.max(j))), "edge {i}-{j} checked twice");
+            assert!(
+                calls.insert((i.min(j), i.max(j))),
+                "edge {i}-{j} checked twice"
+            );
             assert!(i.abs_diff(j) != 1, "a trajectory edge was checked");
             verdict(i, j)
         });
         let lazy = lazy.unwrap();
-        let kept: Vec<_> = r.edges().filter(|&(i, j, _)| j == i + 1 || verdict(i, j)).collect();
+        let kept: Vec<_> = r
+            .edges()
+            .filter(|&(i, j, _)| j == i + 1 || verdict(i, j))
+            .collect();
         let eager = dijkstra(&Adjacency::from_edges(ee.len(), &kept), 0, goal).unwrap();
-        assert!((lazy.cost - eager.cost).abs() < 1e-9, "trial {trial}: lazy {} vs eager {}", lazy.cost, eager.cost);
-        assert!(lazy.nodes.windows(2).all(|w| w[0].abs_diff(w[1]) == 1 || verdict(w[0], w[1])));
+        assert!(
+            (lazy.cost - eager.cost).abs() < 1e-9,
+            "trial {trial}: lazy {} vs eager {}",
+            lazy.cost,
+            eager.cost
+        );
+        assert!(lazy
+            .nodes
+            .windows(2)
+            .all(|w| w[0].abs_diff(w[1]) == 1 || verdict(w[0], w[1])));
         assert_eq!(stats.checked, calls.len());
-        assert!(stats.checked < kept.len(), "lazy checks fewer edges than eager");
+        assert!(
+            stats.checked < kept.len(),
+            "lazy checks fewer edges than eager"
+        );
     }
 }
 
@@ -121,7 +155,12 @@ fn implicit_astar_matches_dijkstra_on_the_explicit_graph() {
         let (s, g) = (rng.random_range(0..n), rng.random_range(0..n));
         let a = r.shortest_path(s, g).unwrap();
         let d = dijkstra(&explicit, s, g).unwrap();
-        assert!((a.cost - d.cost).abs() < 1e-9, "trial {trial}: {} vs {}", a.cost, d.cost);
+        assert!(
+            (a.cost - d.cost).abs() < 1e-9,
+            "trial {trial}: {} vs {}",
+            a.cost,
+            d.cost
+        );
         assert!(a.nodes.windows(2).all(|w| r.has_edge(w[0], w[1])));
     }
 }

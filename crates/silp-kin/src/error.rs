@@ -72,7 +72,11 @@ pub type Result<T> = std::result::Result<T, KinError>;
 /// Checks that every entry of `values` is finite.
 pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(KinError::NonFinite { what, index, value: values[index] }),
+        Some(index) => Err(KinError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
         None => Ok(()),
     }
 }

@@ -38,7 +38,9 @@ fn within_limits(q: [f64; 3], limits: &[crate::model::JointLimit; 3]) -> Option<
     let mut out = q;
     for (v, l) in out.iter_mut().zip(limits.iter()) {
         let shifted = [*v, *v + std::f64::consts::TAU, *v - std::f64::consts::TAU];
-        *v = shifted.into_iter().find(|x| *x >= l.lower && *x <= l.upper)?;
+        *v = shifted
+            .into_iter()
+            .find(|x| *x >= l.lower && *x <= l.upper)?;
     }
     Some(out)
 }
@@ -80,7 +82,11 @@ impl RobotModel {
                 let elbow = (g.a2 * c2, g.a2 * s2);
                 let cross = u * elbow.1 - v * elbow.0;
                 let elbow_up = if x >= 0.0 { cross > 0.0 } else { cross < 0.0 };
-                out.push(IkSolution { joints, front, elbow_up });
+                out.push(IkSolution {
+                    joints,
+                    front,
+                    elbow_up,
+                });
             }
         }
         out.sort_by_key(|s| (!s.front, !s.elbow_up));

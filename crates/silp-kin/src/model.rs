@@ -91,7 +91,10 @@ fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [r, pi, y] = *p.rpy;
     let [x, yy, z] = *p.xyz;
     // URDF: rotation = Rz(yaw) Ry(pitch) Rx(roll), applied after the translation.
-    Isometry3::from_parts(Translation3::new(x, yy, z), UnitQuaternion::from_euler_angles(r, pi, y))
+    Isometry3::from_parts(
+        Translation3::new(x, yy, z),
+        UnitQuaternion::from_euler_angles(r, pi, y),
+    )
 }
 
 impl Default for RobotModel {
@@ -106,15 +109,19 @@ impl RobotModel {
     /// Loads a model from a URDF file. Errors name the file and the element at fault.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| KinError::UrdfIo { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| KinError::UrdfIo {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_urdf_str(&text, &path.display().to_string())
     }
 
     /// Loads a model from URDF text; `origin` names it in errors.
     pub fn from_urdf_str(text: &str, origin: &str) -> Result<Self> {
-        let robot = urdf_rs::read_from_string(text)
-            .map_err(|e| KinError::UrdfParse { origin: origin.into(), message: e.to_string() })?;
+        let robot = urdf_rs::read_from_string(text).map_err(|e| KinError::UrdfParse {
+            origin: origin.into(),
+            message: e.to_string(),
+        })?;
         let bad = |element: String, message: String| KinError::UrdfModel {
             origin: origin.into(),
             element,
@@ -123,10 +130,17 @@ impl RobotModel {
         // Root: the link that is nobody's child.
         let children: std::collections::HashSet<&str> =
             robot.joints.iter().map(|j| j.child.link.as_str()).collect();
-        let roots: Vec<&str> =
-            robot.links.iter().map(|l| l.name.as_str()).filter(|n| !children.contains(n)).collect();
+        let roots: Vec<&str> = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !children.contains(n))
+            .collect();
         if roots.len() != 1 {
-            return Err(bad("robot".into(), format!("expected one root link, found {roots:?}")));
+            return Err(bad(
+                "robot".into(),
+                format!("expected one root link, found {roots:?}"),
+            ));
         }
         let mut link_names = vec![roots[0].to_string()];
         let mut parents = vec![(Isometry3::identity(), None)];
@@ -135,12 +149,20 @@ impl RobotModel {
         let mut joint_origins = Vec::new();
         loop {
             let cur = link_names.last().map(String::as_str).unwrap_or_default();
-            let next: Vec<&urdf_rs::Joint> =
-                robot.joints.iter().filter(|j| j.parent.link == cur).collect();
+            let next: Vec<&urdf_rs::Joint> = robot
+                .joints
+                .iter()
+                .filter(|j| j.parent.link == cur)
+                .collect();
             match next.len() {
                 0 => break,
                 1 => {}
-                _ => return Err(bad(format!("link '{cur}'"), "branches; SILP needs a serial chain".into())),
+                _ => {
+                    return Err(bad(
+                        format!("link '{cur}'"),
+                        "branches; SILP needs a serial chain".into(),
+                    ))
+                }
             }
             let j = next[0];
             let origin = urdf_pose(&j.origin);
@@ -149,33 +171,53 @@ impl RobotModel {
                 urdf_rs::JointType::Revolute => {
                     let axis = *j.axis.xyz;
                     if (axis[0].abs() + axis[1].abs() + (axis[2] - 1.0).abs()) > 1e-12 {
-                        return Err(bad(format!("joint '{}'", j.name), format!("axis {axis:?}; expected 0 0 1")));
+                        return Err(bad(
+                            format!("joint '{}'", j.name),
+                            format!("axis {axis:?}; expected 0 0 1"),
+                        ));
                     }
                     if j.limit.lower.partial_cmp(&j.limit.upper) != Some(std::cmp::Ordering::Less) {
                         return Err(bad(
                             format!("joint '{}'", j.name),
-                            format!("limit lower {} is not below upper {}", j.limit.lower, j.limit.upper),
+                            format!(
+                                "limit lower {} is not below upper {}",
+                                j.limit.lower, j.limit.upper
+                            ),
                         ));
                     }
                     joint_names.push(j.name.clone());
-                    limits.push(JointLimit { lower: j.limit.lower, upper: j.limit.upper });
+                    limits.push(JointLimit {
+                        lower: j.limit.lower,
+                        upper: j.limit.upper,
+                    });
                     joint_origins.push(origin);
                     Some(joint_names.len() - 1)
                 }
                 ref other => {
-                    return Err(bad(format!("joint '{}'", j.name), format!("type {other:?}; only revolute and fixed")))
+                    return Err(bad(
+                        format!("joint '{}'", j.name),
+                        format!("type {other:?}; only revolute and fixed"),
+                    ))
                 }
             };
             parents.push((origin, rev));
             link_names.push(j.child.link.clone());
         }
         if joint_names.len() != 6 {
-            return Err(bad("robot".into(), format!("{} revolute joints in the chain; expected 6", joint_names.len())));
+            return Err(bad(
+                "robot".into(),
+                format!(
+                    "{} revolute joints in the chain; expected 6",
+                    joint_names.len()
+                ),
+            ));
         }
-        let tcp = link_names
-            .iter()
-            .position(|n| n == "tcp")
-            .ok_or_else(|| bad("link 'tcp'".into(), "missing: the chain must end in a link named 'tcp'".into()))?;
+        let tcp = link_names.iter().position(|n| n == "tcp").ok_or_else(|| {
+            bad(
+                "link 'tcp'".into(),
+                "missing: the chain must end in a link named 'tcp'".into(),
+            )
+        })?;
         let flange = link_names
             .iter()
             .position(|n| n == "flange")
@@ -183,31 +225,46 @@ impl RobotModel {
 
         let mut colliders = Vec::new();
         for (k, name) in link_names.iter().enumerate() {
-            let link = robot.links.iter().find(|l| &l.name == name).ok_or_else(|| {
-                bad(format!("link '{name}'"), "referenced by a joint but not defined".into())
-            })?;
+            let link = robot
+                .links
+                .iter()
+                .find(|l| &l.name == name)
+                .ok_or_else(|| {
+                    bad(
+                        format!("link '{name}'"),
+                        "referenced by a joint but not defined".into(),
+                    )
+                })?;
             for c in &link.collision {
                 let o = urdf_pose(&c.origin);
-                let shape = match &c.geometry {
-                    urdf_rs::Geometry::Capsule { radius, length } => LinkShape::Capsule {
-                        a: o * Point3::new(0.0, 0.0, -length / 2.0),
-                        b: o * Point3::new(0.0, 0.0, length / 2.0),
-                        radius: *radius,
-                    },
-                    urdf_rs::Geometry::Sphere { radius } => {
-                        LinkShape::Capsule { a: o * Point3::origin(), b: o * Point3::origin(), radius: *radius }
-                    }
-                    urdf_rs::Geometry::Box { size } => {
-                        LinkShape::Cuboid { origin: o, half: Vector3::new(size[0], size[1], size[2]) / 2.0 }
-                    }
-                    other => {
-                        return Err(bad(
+                let shape =
+                    match &c.geometry {
+                        urdf_rs::Geometry::Capsule { radius, length } => LinkShape::Capsule {
+                            a: o * Point3::new(0.0, 0.0, -length / 2.0),
+                            b: o * Point3::new(0.0, 0.0, length / 2.0),
+                            radius: *radius,
+                        },
+                        urdf_rs::Geometry::Sphere { radius } => LinkShape::Capsule {
+                            a: o * Point3::origin(),
+                            b: o * Point3::origin(),
+                            radius: *radius,
+                        },
+                        urdf_rs::Geometry::Box { size } => LinkShape::Cuboid {
+                            origin: o,
+                            half: Vector3::new(size[0], size[1], size[2]) / 2.0,
+                        },
+                        other => return Err(bad(
                             format!("link '{name}' collision"),
-                            format!("geometry {other:?} is not supported; use capsule, sphere or box"),
-                        ))
-                    }
-                };
-                colliders.push(Collider { link: k, link_name: name.clone(), shape });
+                            format!(
+                                "geometry {other:?} is not supported; use capsule, sphere or box"
+                            ),
+                        )),
+                    };
+                colliders.push(Collider {
+                    link: k,
+                    link_name: name.clone(),
+                    shape,
+                });
             }
         }
 
@@ -223,7 +280,14 @@ impl RobotModel {
             Ok(())
         };
         let half_pi = std::f64::consts::FRAC_PI_2;
-        for (i, roll) in [(0, 0.0), (1, half_pi), (2, 0.0), (3, 0.0), (4, half_pi), (5, -half_pi)] {
+        for (i, roll) in [
+            (0, 0.0),
+            (1, half_pi),
+            (2, 0.0),
+            (3, 0.0),
+            (4, half_pi),
+            (5, -half_pi),
+        ] {
             expect_rot(i, roll)?;
         }
         let t = |i: usize| joint_origins[i].translation.vector;
@@ -242,17 +306,41 @@ impl RobotModel {
             d6: to_flange.translation.vector.z,
             tool: to_tcp.translation.vector.z,
         };
-        let lateral = [t(1).x, t(1).y, t(2).y, t(2).z, t(3).y, t(3).z, t(4).x, t(4).y, t(5).x, t(5).y];
+        let lateral = [
+            t(1).x,
+            t(1).y,
+            t(2).y,
+            t(2).z,
+            t(3).y,
+            t(3).z,
+            t(4).x,
+            t(4).y,
+            t(5).x,
+            t(5).y,
+        ];
         let offaxis = to_flange.translation.vector.xy().norm()
             + to_tcp.translation.vector.xy().norm()
             + to_flange.rotation.angle()
             + to_tcp.rotation.angle()
             + t(0).norm();
         if lateral.iter().any(|v| v.abs() > 1e-12) || offaxis > 1e-12 {
-            return Err(bad("robot".into(), "joint offsets do not follow UR's DH structure".into()));
+            return Err(bad(
+                "robot".into(),
+                "joint offsets do not follow UR's DH structure".into(),
+            ));
         }
-        let limits: [JointLimit; 6] = [limits[0], limits[1], limits[2], limits[3], limits[4], limits[5]];
-        Ok(Self { link_names, parents, joint_names, limits, colliders, geometry, tcp })
+        let limits: [JointLimit; 6] = [
+            limits[0], limits[1], limits[2], limits[3], limits[4], limits[5],
+        ];
+        Ok(Self {
+            link_names,
+            parents,
+            joint_names,
+            limits,
+            colliders,
+            geometry,
+            tcp,
+        })
     }
 
     /// Names of every link frame, root first, in chain order.
@@ -354,7 +442,12 @@ impl RobotModel {
         check_finite("joints", active)?;
         for (joint, (&value, lim)) in active.iter().zip(self.active_limits().iter()).enumerate() {
             if value < lim.lower || value > lim.upper {
-                return Err(KinError::OutOfLimits { joint, value, lower: lim.lower, upper: lim.upper });
+                return Err(KinError::OutOfLimits {
+                    joint,
+                    value,
+                    lower: lim.lower,
+                    upper: lim.upper,
+                });
             }
         }
         Ok(())

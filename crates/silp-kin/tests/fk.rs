@@ -3,7 +3,11 @@ use rand::Rng;
 use silp_kin::{dh_flange_pose, full_joints, RobotModel};
 
 fn flange(robot: &RobotModel, q: &[f64; 6]) -> nalgebra::Isometry3<f64> {
-    let i = robot.link_names().iter().position(|n| n == "flange").unwrap();
+    let i = robot
+        .link_names()
+        .iter()
+        .position(|n| n == "flange")
+        .unwrap();
     robot.fk_frames(q)[i]
 }
 
@@ -12,10 +16,15 @@ fn urdf_chain_matches_dh_table_on_random_configurations() {
     let robot = RobotModel::default();
     let mut rng = crate::rng(1);
     for _ in 0..2000 {
-        let q: [f64; 6] = std::array::from_fn(|_| rng.random_range(-std::f64::consts::TAU..std::f64::consts::TAU));
+        let q: [f64; 6] = std::array::from_fn(|_| {
+            rng.random_range(-std::f64::consts::TAU..std::f64::consts::TAU)
+        });
         let a = flange(&robot, &q);
         let b = dh_flange_pose(&q);
-        assert!((a.translation.vector - b.translation.vector).norm() < 1e-9, "q={q:?}");
+        assert!(
+            (a.translation.vector - b.translation.vector).norm() < 1e-9,
+            "q={q:?}"
+        );
         assert!(a.rotation.angle_to(&b.rotation) < 1e-9, "q={q:?}");
     }
 }
@@ -24,9 +33,15 @@ fn urdf_chain_matches_dh_table_on_random_configurations() {
 fn zero_pose_matches_published_flange_position() {
     // UR5e at q = 0: flange at (a2 + a3, −(d4 + d6), d1 − d5) = (−0.8172, −0.2329, 0.0628).
     let p = dh_flange_pose(&[0.0; 6]).translation.vector;
-    assert!((p - Vector3::new(-0.8172, -0.2329, 0.0628)).norm() < 1e-12, "{p}");
+    assert!(
+        (p - Vector3::new(-0.8172, -0.2329, 0.0628)).norm() < 1e-12,
+        "{p}"
+    );
     let p = flange(&RobotModel::default(), &[0.0; 6]).translation.vector;
-    assert!((p - Vector3::new(-0.8172, -0.2329, 0.0628)).norm() < 1e-12, "{p}");
+    assert!(
+        (p - Vector3::new(-0.8172, -0.2329, 0.0628)).norm() < 1e-12,
+        "{p}"
+    );
 }
 
 #[test]
@@ -37,7 +52,10 @@ fn upright_pose_matches_hand_computation() {
     let robot = RobotModel::default();
     let active = [0.0, -std::f64::consts::FRAC_PI_2, 0.0];
     let want = [-0.0997, -0.1333, 0.6451];
-    for p in [robot.tcp_position(&active), robot.tcp_position_chain(&active)] {
+    for p in [
+        robot.tcp_position(&active),
+        robot.tcp_position_chain(&active),
+    ] {
         for k in 0..3 {
             assert!((p[k] - want[k]).abs() < 1e-12, "{p:?}");
         }

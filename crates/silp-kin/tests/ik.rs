@@ -15,12 +15,18 @@ fn every_branch_round_trips_and_contains_the_original() {
         for s in &sols {
             let q = robot.tcp_position_chain(&s.joints);
             for k in 0..3 {
-                assert!((q[k] - p[k]).abs() < 1e-9, "branch {s:?} misses {p:?}: {q:?}");
+                assert!(
+                    (q[k] - p[k]).abs() < 1e-9,
+                    "branch {s:?} misses {p:?}: {q:?}"
+                );
             }
             robot.check_active(&s.joints).unwrap();
         }
         let found = sols.iter().any(|s| {
-            s.joints.iter().zip(active.iter()).all(|(a, b)| silp_kin::wrap_angle(a - b).abs() < 1e-7)
+            s.joints
+                .iter()
+                .zip(active.iter())
+                .all(|(a, b)| silp_kin::wrap_angle(a - b).abs() < 1e-7)
         });
         assert!(found, "original {active:?} not among {sols:?}");
     }

@@ -16,7 +16,11 @@ fn jacobian_matches_central_differences() {
             let (pp, pm) = (robot.tcp_position_chain(&jp), robot.tcp_position_chain(&jm));
             for i in 0..3 {
                 let fd = (pp[i] - pm[i]) / (2.0 * h);
-                assert!((fd - jac[i][k]).abs() < 1e-7, "J[{i}][{k}] {} vs fd {fd}", jac[i][k]);
+                assert!(
+                    (fd - jac[i][k]).abs() < 1e-7,
+                    "J[{i}][{k}] {} vs fd {fd}",
+                    jac[i][k]
+                );
             }
         }
     }

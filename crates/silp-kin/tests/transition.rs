@@ -9,7 +9,8 @@ fn f_a_inverts_f_s_away_from_limits() {
         let mut s = [0.0; STATE_DIM];
         // Joints at least one full action (0.125 rad) inside the limits, so nothing saturates.
         let lim = robot.active_limits();
-        let j: [f64; 3] = std::array::from_fn(|k| rng.random_range(lim[k].lower + 0.13..lim[k].upper - 0.13));
+        let j: [f64; 3] =
+            std::array::from_fn(|k| rng.random_range(lim[k].lower + 0.13..lim[k].upper - 0.13));
         s[..3].copy_from_slice(&j);
         for v in s[6..].iter_mut() {
             *v = rng.random_range(-1.0..1.0);

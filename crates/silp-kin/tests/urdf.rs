@@ -6,9 +6,24 @@ fn embedded_model_has_six_joints_and_a_collider_per_moving_link() {
     assert_eq!(robot.joint_names().len(), 6);
     assert_eq!(robot.link_names().last().map(String::as_str), Some("tcp"));
     let g = robot.geometry();
-    assert_eq!((g.d1, g.a2, g.a3, g.d4, g.d5, g.d6, g.tool), (0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996, 0.235));
-    for link in ["base_link", "shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link", "gripper"] {
-        assert!(robot.colliders().iter().any(|c| c.link_name == link), "{link} has no collider");
+    assert_eq!(
+        (g.d1, g.a2, g.a3, g.d4, g.d5, g.d6, g.tool),
+        (0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996, 0.235)
+    );
+    for link in [
+        "base_link",
+        "shoulder_link",
+        "upper_arm_link",
+        "forearm_link",
+        "wrist_1_link",
+        "wrist_2_link",
+        "wrist_3_link",
+        "gripper",
+    ] {
+        assert!(
+            robot.colliders().iter().any(|c| c.link_name == link),
+            "{link} has no collider"
+        );
     }
 }
 
@@ -21,7 +36,8 @@ fn missing_file_names_the_path() {
 
 #[test]
 fn malformed_xml_is_a_parse_error_naming_the_origin() {
-    let e = RobotModel::from_urdf_str("<robot name='x'><link name='a'>", "broken.urdf").unwrap_err();
+    let e =
+        RobotModel::from_urdf_str("<robot name='x'><link name='a'>", "broken.urdf").unwrap_err();
     assert!(matches!(e, KinError::UrdfParse { .. }), "{e}");
     assert!(e.to_string().contains("broken.urdf"));
 }
@@ -35,14 +51,21 @@ fn missing_tcp_link_names_the_element() {
 
 #[test]
 fn mesh_geometry_is_rejected_with_the_link_name() {
-    let text = UR5E_URDF.replacen("<capsule radius=\"0.065\" length=\"0.1225\"/>", "<mesh filename=\"a.stl\"/>", 1);
+    let text = UR5E_URDF.replacen(
+        "<capsule radius=\"0.065\" length=\"0.1225\"/>",
+        "<mesh filename=\"a.stl\"/>",
+        1,
+    );
     let e = RobotModel::from_urdf_str(&text, "mine.urdf").unwrap_err();
     assert!(e.to_string().contains("shoulder_link"), "{e}");
 }
 
 #[test]
 fn wrong_joint_count_is_rejected() {
-    let text = UR5E_URDF.replace(r#"<joint name="wrist_3_joint" type="revolute">"#, r#"<joint name="wrist_3_joint" type="fixed">"#);
+    let text = UR5E_URDF.replace(
+        r#"<joint name="wrist_3_joint" type="revolute">"#,
+        r#"<joint name="wrist_3_joint" type="fixed">"#,
+    );
     let e = RobotModel::from_urdf_str(&text, "mine.urdf").unwrap_err();
     assert!(e.to_string().contains("5 revolute"), "{e}");
 }
@@ -55,10 +78,13 @@ fn tool_length_setting_moves_tcp_and_stretches_gripper() {
     let (a, b) = (robot.tcp_position_chain(&j), base.tcp_position_chain(&j));
     assert!((b[2] - a[2] + 0.035).abs() < 1e-12);
     assert!((robot.tcp_position(&j)[2] - a[2]).abs() < 1e-12);
-    let half = robot.colliders().iter().find_map(|c| match (&c.link_name[..], &c.shape) {
-        ("gripper", LinkShape::Cuboid { half, .. }) => Some(half.z),
-        _ => None,
-    });
+    let half = robot
+        .colliders()
+        .iter()
+        .find_map(|c| match (&c.link_name[..], &c.shape) {
+            ("gripper", LinkShape::Cuboid { half, .. }) => Some(half.z),
+            _ => None,
+        });
     assert_eq!(half, Some(0.10));
     assert!(RobotModel::default().with_tool_length(-1.0).is_err());
     assert!(RobotModel::default().with_tool_length(f64::NAN).is_err());

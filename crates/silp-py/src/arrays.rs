@@ -26,21 +26,41 @@ pub fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<PyReadonlyAr
 
 /// Checks the trailing dimension and returns (rows, flat slice). `batched` says whether
 /// a leading batch axis was present.
-pub fn rows<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, what: &str, width: usize) -> PyResult<(usize, bool, &'a [f64])> {
+pub fn rows<'a>(
+    a: &'a PyReadonlyArrayDyn<'_, f64>,
+    what: &str,
+    width: usize,
+) -> PyResult<(usize, bool, &'a [f64])> {
     let shape = a.shape();
     let (n, batched) = match shape {
         [w] if *w == width => (1, false),
         [n, w] if *w == width => (*n, true),
-        _ => return Err(shape_err(what, &format!("({width},) or (N, {width})"), shape)),
+        _ => {
+            return Err(shape_err(
+                what,
+                &format!("({width},) or (N, {width})"),
+                shape,
+            ))
+        }
     };
-    let s = a.as_slice().map_err(|e| silp_err("ShapeError", format!("{what}: {e}")))?;
+    let s = a
+        .as_slice()
+        .map_err(|e| silp_err("ShapeError", format!("{what}: {e}")))?;
     Ok((n, batched, s))
 }
 
 /// Raises `NonFiniteError` naming the first NaN/inf entry.
 pub fn check_finite(what: &str, s: &[f64], width: usize) -> PyResult<()> {
     if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-        return Err(silp_err("NonFiniteError", format!("{what}[{}, {}] is not finite ({})", i / width, i % width, s[i])));
+        return Err(silp_err(
+            "NonFiniteError",
+            format!(
+                "{what}[{}, {}] is not finite ({})",
+                i / width,
+                i % width,
+                s[i]
+            ),
+        ));
     }
     Ok(())
 }

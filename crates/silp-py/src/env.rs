@@ -3,7 +3,7 @@
 use numpy::{PyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use silp_env::{ActionMode, Aabb, EnvConfig, Episode, ReachEnv, RewardConfig, TaskId};
+use silp_env::{Aabb, ActionMode, EnvConfig, Episode, ReachEnv, RewardConfig, TaskId};
 use silp_kin::STATE_DIM;
 
 use crate::arrays::{as_f64, check_finite, rows};
@@ -18,7 +18,10 @@ pub fn parse_task(task: &Bound<'_, PyAny>) -> PyResult<TaskId> {
     if let Ok(s) = task.extract::<String>() {
         return s.parse().map_err(env_err);
     }
-    Err(silp_err("UnknownNameError", format!("task must be 1, 2, 3 or 'task1'..'task3', got {task}")))
+    Err(silp_err(
+        "UnknownNameError",
+        format!("task must be 1, 2, 3 or 'task1'..'task3', got {task}"),
+    ))
 }
 
 /// Builds and validates an [`EnvConfig`] from keyword arguments.
@@ -36,13 +39,19 @@ pub fn make_config(
         "clip" => ActionMode::Clip,
         "strict" => ActionMode::Strict,
         other => {
-            return Err(silp_err("UnknownNameError", format!("action_mode {other:?}; valid: 'clip', 'strict'")))
+            return Err(silp_err(
+                "UnknownNameError",
+                format!("action_mode {other:?}; valid: 'clip', 'strict'"),
+            ))
         }
     };
     let cfg = EnvConfig {
         task: parse_task(task)?,
         max_steps,
-        reward: RewardConfig { success_radius, ..RewardConfig::default() },
+        reward: RewardConfig {
+            success_radius,
+            ..RewardConfig::default()
+        },
         action_mode,
         tool_length,
         urdf,
@@ -54,22 +63,42 @@ pub fn make_config(
 }
 
 /// Parses `(start_joints, obstacle, goal)` into an [`Episode`].
-pub fn parse_episode(start_joints: &Bound<'_, PyAny>, obstacle: &Bound<'_, PyAny>, goal: &Bound<'_, PyAny>) -> PyResult<Episode> {
-    let (j, o, g) = (as_f64(start_joints, "start_joints")?, as_f64(obstacle, "obstacle")?, as_f64(goal, "goal")?);
+pub fn parse_episode(
+    start_joints: &Bound<'_, PyAny>,
+    obstacle: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+) -> PyResult<Episode> {
+    let (j, o, g) = (
+        as_f64(start_joints, "start_joints")?,
+        as_f64(obstacle, "obstacle")?,
+        as_f64(goal, "goal")?,
+    );
     let (jn, jb, js) = rows(&j, "start_joints", 3)?;
     let (on, ob, os) = rows(&o, "obstacle", 6)?;
     let (gn, gb, gs) = rows(&g, "goal", 3)?;
     if jb || ob || gb || jn != 1 || on != 1 || gn != 1 {
-        return Err(shape_err("start_joints/obstacle/goal", "(3,), (6,), (3,)", &[jn, on, gn]));
+        return Err(shape_err(
+            "start_joints/obstacle/goal",
+            "(3,), (6,), (3,)",
+            &[jn, on, gn],
+        ));
     }
     check_finite("start_joints", js, 3)?;
     check_finite("obstacle", os, 6)?;
     check_finite("goal", gs, 3)?;
     let obstacle = Aabb::from_paper(os);
     if (0..3).any(|k| obstacle.min[k] > obstacle.max[k]) {
-        return Err(silp_err("InvalidInputError", format!("obstacle {os:?} needs xmin<=xmax, ymin<=ymax, zmin<=zmax")));
+        return Err(silp_err(
+            "InvalidInputError",
+            format!("obstacle {os:?} needs xmin<=xmax, ymin<=ymax, zmin<=zmax"),
+        ));
     }
-    Ok(Episode { start_joints: [js[0], js[1], js[2]], start_ee: [0.0; 3], obstacle, goal: [gs[0], gs[1], gs[2]] })
+    Ok(Episode {
+        start_joints: [js[0], js[1], js[2]],
+        start_ee: [0.0; 3],
+        obstacle,
+        goal: [gs[0], gs[1], gs[2]],
+    })
 }
 
 /// Episode as a dict of arrays.
@@ -77,7 +106,10 @@ pub fn episode_dict<'py>(py: Python<'py>, ep: &Episode) -> PyResult<Bound<'py, P
     let d = PyDict::new(py);
     d.set_item("start_joints", PyArray1::from_slice(py, &ep.start_joints))?;
     d.set_item("start_ee", PyArray1::from_slice(py, &ep.start_ee))?;
-    d.set_item("obstacle", PyArray1::from_slice(py, &ep.obstacle.to_paper()))?;
+    d.set_item(
+        "obstacle",
+        PyArray1::from_slice(py, &ep.obstacle.to_paper()),
+    )?;
     d.set_item("goal", PyArray1::from_slice(py, &ep.goal))?;
     Ok(d)
 }
@@ -120,13 +152,27 @@ impl Env {
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let task = task.unwrap_or(&two);
-        let cfg = make_config(task, max_steps, success_radius, action_mode, tool_length, urdf, recovery_tries)?;
-        Ok(Self { inner: ReachEnv::new(cfg, seed).map_err(env_err)? })
+        let cfg = make_config(
+            task,
+            max_steps,
+            success_radius,
+            action_mode,
+            tool_length,
+            urdf,
+            recovery_tries,
+        )?;
+        Ok(Self {
+            inner: ReachEnv::new(cfg, seed).map_err(env_err)?,
+        })
     }
 
     /// Starts a new episode; returns the (15,) state. `seed` reseeds the stream first.
     #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.inner.reset(seed).map_err(env_err)?;
         Ok(PyArray1::from_slice(py, &self.inner.observation()))
     }
@@ -135,7 +181,13 @@ impl Env {
     ///
     /// Raises:
     ///     JointLimitError, InvalidInputError (colliding start, start outside the workspace).
-    fn reset_to<'py>(&mut self, py: Python<'py>, start_joints: &Bound<'py, PyAny>, obstacle: &Bound<'py, PyAny>, goal: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn reset_to<'py>(
+        &mut self,
+        py: Python<'py>,
+        start_joints: &Bound<'py, PyAny>,
+        obstacle: &Bound<'py, PyAny>,
+        goal: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let ep = parse_episode(start_joints, obstacle, goal)?;
         self.inner.reset_to(ep).map_err(env_err)?;
         Ok(PyArray1::from_slice(py, &self.inner.observation()))
@@ -149,16 +201,30 @@ impl Env {
     /// Raises:
     ///     NonFiniteError, ShapeError, EpisodeOverError.
     #[allow(clippy::type_complexity)]
-    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, bool, bool, bool)> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, bool, bool, bool)> {
         let a = as_f64(action, "action")?;
-        let s = a.as_slice().map_err(|e| silp_err("ShapeError", format!("action: {e}")))?;
+        let s = a
+            .as_slice()
+            .map_err(|e| silp_err("ShapeError", format!("action: {e}")))?;
         if a.ndim() != 1 {
             return Err(shape_err("action", "(3,)", a.shape()));
         }
         let info = self.inner.step(s).map_err(env_err)?;
         let mut o = [0.0; STATE_DIM];
         self.inner.observe(&mut o);
-        Ok((PyArray1::from_slice(py, &o), info.reward, info.terminated, info.truncated, info.collided, info.success, info.clipped))
+        Ok((
+            PyArray1::from_slice(py, &o),
+            info.reward,
+            info.terminated,
+            info.truncated,
+            info.collided,
+            info.success,
+            info.clipped,
+        ))
     }
 
     /// The current (15,) state.
@@ -175,16 +241,23 @@ impl Env {
             return Err(shape_err("joints", "(3,)", &[n, 3]));
         }
         check_finite("joints", s, 3)?;
-        let ep = self.inner.episode().ok_or_else(|| env_err(silp_env::EnvError::NeedsReset))?;
+        let ep = self
+            .inner
+            .episode()
+            .ok_or_else(|| env_err(silp_env::EnvError::NeedsReset))?;
         let j = [s[0], s[1], s[2]];
         let ee = self.inner.robot().tcp_position(&j);
-        Ok(!self.inner.config().workspace.contains(&ee) || self.inner.arm().check(&j, &ep.obstacle).is_collision())
+        Ok(!self.inner.config().workspace.contains(&ee)
+            || self.inner.arm().check(&j, &ep.obstacle).is_collision())
     }
 
     /// The current episode as a dict (start_joints, start_ee, obstacle, goal), or None.
     #[getter]
     fn episode<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.inner.episode().map(|e| episode_dict(py, e)).transpose()
+        self.inner
+            .episode()
+            .map(|e| episode_dict(py, e))
+            .transpose()
     }
 
     /// Steps taken in the current episode.
@@ -214,7 +287,9 @@ impl Env {
     /// The robot model.
     #[getter]
     fn robot(&self) -> Robot {
-        Robot { inner: self.inner.robot().clone() }
+        Robot {
+            inner: self.inner.robot().clone(),
+        }
     }
 
     /// Sampler counts: draws, accepted and each rejection reason.
@@ -224,7 +299,10 @@ impl Env {
 }
 
 /// Sampler counts as a dict.
-pub fn stats_dict<'py>(py: Python<'py>, s: &silp_env::SamplerStats) -> PyResult<Bound<'py, PyDict>> {
+pub fn stats_dict<'py>(
+    py: Python<'py>,
+    s: &silp_env::SamplerStats,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (k, v) in [
         ("draws", s.draws),

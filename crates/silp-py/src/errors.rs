@@ -15,7 +15,9 @@ pub fn silp_err(name: &str, msg: String) -> PyErr {
             .and_then(|c| c.cast_into::<pyo3::types::PyType>().map_err(PyErr::from));
         match cls {
             Ok(cls) => PyErr::from_type(cls, msg),
-            Err(e) => PyRuntimeError::new_err(format!("{msg} (and silp.errors.{name} is unavailable: {e})")),
+            Err(e) => PyRuntimeError::new_err(format!(
+                "{msg} (and silp.errors.{name} is unavailable: {e})"
+            )),
         }
     })
 }
@@ -52,7 +54,10 @@ pub fn env_err(e: EnvError) -> PyErr {
 
 /// A `ShapeError` for an array argument.
 pub fn shape_err(what: &str, want: &str, got: &[usize]) -> PyErr {
-    silp_err("ShapeError", format!("{what} must have shape {want}, got {got:?}"))
+    silp_err(
+        "ShapeError",
+        format!("{what} must have shape {want}, got {got:?}"),
+    )
 }
 
 /// The exception class for a planner error.
@@ -63,7 +68,9 @@ pub fn graph_err(e: GraphError) -> PyErr {
         GraphError::UnknownStrategy { .. } => "UnknownNameError",
         GraphError::NonFiniteState { .. } => "NonFiniteError",
         GraphError::WrongLength { .. } | GraphError::InvalidOffsets { .. } => "ShapeError",
-        GraphError::InvalidDistance { .. } | GraphError::InvalidConfig { .. } => "InvalidConfigError",
+        GraphError::InvalidDistance { .. } | GraphError::InvalidConfig { .. } => {
+            "InvalidConfigError"
+        }
         GraphError::JointOutOfLimits { .. } => "JointLimitError",
         GraphError::EmptyEpisode { .. }
         | GraphError::GoalIndexOutOfRange { .. }

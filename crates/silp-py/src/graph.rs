@@ -5,9 +5,12 @@ use std::sync::OnceLock;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use silp_env::RewardConfig;
 use silp_env::ArmCollision;
-use silp_graph::{prm_actions, DemoSource, HindsightStrategy, PrmConfig, PrmOutcome, PrmPlanner, SilpPlanConfig, SilpPlanner};
+use silp_env::RewardConfig;
+use silp_graph::{
+    prm_actions, DemoSource, HindsightStrategy, PrmConfig, PrmOutcome, PrmPlanner, SilpPlanConfig,
+    SilpPlanner,
+};
 use silp_kin::{RobotModel, STATE_DIM};
 
 use crate::arrays::{as_f64, rows};
@@ -74,10 +77,17 @@ pub fn plan_demos_batch<'py>(
         .as_slice()
         .map_err(|e| silp_err("ShapeError", format!("offsets: {e}")))?
         .iter()
-        .map(|&o| usize::try_from(o).map_err(|_| silp_err("ShapeError", format!("offsets must be >= 0, got {o}"))))
+        .map(|&o| {
+            usize::try_from(o)
+                .map_err(|_| silp_err("ShapeError", format!("offsets must be >= 0, got {o}")))
+        })
         .collect::<PyResult<_>>()?;
     let reached_v: Option<Vec<bool>> = match &reached {
-        Some(r) => Some(r.as_slice().map_err(|e| silp_err("ShapeError", format!("reached: {e}")))?.to_vec()),
+        Some(r) => Some(
+            r.as_slice()
+                .map_err(|e| silp_err("ShapeError", format!("reached: {e}")))?
+                .to_vec(),
+        ),
         None => None,
     };
     let cfg = SilpPlanConfig {
@@ -85,24 +95,53 @@ pub fn plan_demos_batch<'py>(
         strategy,
         check_edges,
         edge_resolution,
-        reward: RewardConfig { success_radius, ..RewardConfig::default() },
+        reward: RewardConfig {
+            success_radius,
+            ..RewardConfig::default()
+        },
         seed,
         ..SilpPlanConfig::default()
     };
     let planner = SilpPlanner::new(default_robot(), cfg).map_err(graph_err)?;
-    let (batch, plans) = py.detach(|| planner.plan_batch(flat, &off, reached_v.as_deref())).map_err(graph_err)?;
+    let (batch, plans) = py
+        .detach(|| planner.plan_batch(flat, &off, reached_v.as_deref()))
+        .map_err(graph_err)?;
     let n = batch.len();
     let out = PyDict::new(py);
-    out.set_item("obs", PyArray1::from_vec(py, batch.obs).reshape([n, STATE_DIM])?)?;
-    out.set_item("act", PyArray1::from_vec(py, batch.actions).reshape([n, 3])?)?;
+    out.set_item(
+        "obs",
+        PyArray1::from_vec(py, batch.obs).reshape([n, STATE_DIM])?,
+    )?;
+    out.set_item(
+        "act",
+        PyArray1::from_vec(py, batch.actions).reshape([n, 3])?,
+    )?;
     out.set_item("rew", PyArray1::from_vec(py, batch.rewards))?;
-    out.set_item("next_obs", PyArray1::from_vec(py, batch.next_obs).reshape([n, STATE_DIM])?)?;
+    out.set_item(
+        "next_obs",
+        PyArray1::from_vec(py, batch.next_obs).reshape([n, STATE_DIM])?,
+    )?;
     out.set_item("done", PyArray1::from_vec(py, batch.dones))?;
     out.set_item("episode", PyArray1::from_vec(py, batch.episode))?;
-    out.set_item("goal_index", PyArray1::from_vec(py, plans.iter().map(|p| p.goal_index as i64).collect()))?;
-    out.set_item("relabelled", PyArray1::from_vec(py, plans.iter().map(|p| p.relabelled).collect()))?;
-    out.set_item("path_len", PyArray1::from_vec(py, plans.iter().map(|p| p.path.len() as i64).collect()))?;
-    out.set_item("source", plans.iter().map(|p| source_name(p.source)).collect::<Vec<_>>())?;
+    out.set_item(
+        "goal_index",
+        PyArray1::from_vec(py, plans.iter().map(|p| p.goal_index as i64).collect()),
+    )?;
+    out.set_item(
+        "relabelled",
+        PyArray1::from_vec(py, plans.iter().map(|p| p.relabelled).collect()),
+    )?;
+    out.set_item(
+        "path_len",
+        PyArray1::from_vec(py, plans.iter().map(|p| p.path.len() as i64).collect()),
+    )?;
+    out.set_item(
+        "source",
+        plans
+            .iter()
+            .map(|p| source_name(p.source))
+            .collect::<Vec<_>>(),
+    )?;
     Ok(out)
 }
 
@@ -146,7 +185,13 @@ pub fn prm_plan<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let ep = crate::env::parse_episode(start_joints, obstacle, goal)?;
     let arm = default_arm()?;
-    let cfg = PrmConfig { samples, k, resolution, seed, ..PrmConfig::default() };
+    let cfg = PrmConfig {
+        samples,
+        k,
+        resolution,
+        seed,
+        ..PrmConfig::default()
+    };
     let (stats, q) = py
         .detach(|| -> silp_graph::Result<_> {
             let prm = PrmPlanner::build(arm, ep.obstacle, &cfg)?;
@@ -167,9 +212,15 @@ pub fn prm_plan<'py>(
     let actions = prm_actions(&waypoints);
     d.set_item("outcome", name)?;
     let nw = waypoints.len();
-    d.set_item("waypoints", PyArray1::from_vec(py, waypoints.into_iter().flatten().collect()).reshape([nw, 3])?)?;
+    d.set_item(
+        "waypoints",
+        PyArray1::from_vec(py, waypoints.into_iter().flatten().collect()).reshape([nw, 3])?,
+    )?;
     let na = actions.len();
-    d.set_item("actions", PyArray1::from_vec(py, actions.into_iter().flatten().collect()).reshape([na, 3])?)?;
+    d.set_item(
+        "actions",
+        PyArray1::from_vec(py, actions.into_iter().flatten().collect()).reshape([na, 3])?,
+    )?;
     d.set_item("cost", cost)?;
     d.set_item("nodes", stats.nodes)?;
     d.set_item("edges", stats.edges)?;

@@ -17,7 +17,13 @@ fn to_3(s: &[f64]) -> [f64; 3] {
     [s[0], s[1], s[2]]
 }
 
-fn out_rows<'py>(py: Python<'py>, data: Vec<f64>, n: usize, w: usize, batched: bool) -> PyResult<Bound<'py, PyAny>> {
+fn out_rows<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    n: usize,
+    w: usize,
+    batched: bool,
+) -> PyResult<Bound<'py, PyAny>> {
     let flat = PyArray1::from_vec(py, data);
     if batched {
         Ok(flat.reshape([n, w])?.into_any())
@@ -71,10 +77,17 @@ impl Robot {
     }
 
     /// Six joint angles for active joints with the gripper down: (3,) -> (6,), (N, 3) -> (N, 6).
-    fn full_joints<'py>(&self, py: Python<'py>, joints: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn full_joints<'py>(
+        &self,
+        py: Python<'py>,
+        joints: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let a = as_f64(joints, "joints")?;
         let (n, b, s) = rows(&a, "joints", 3)?;
-        let out: Vec<f64> = s.chunks_exact(3).flat_map(|j| full_joints(&to_3(j))).collect();
+        let out: Vec<f64> = s
+            .chunks_exact(3)
+            .flat_map(|j| full_joints(&to_3(j)))
+            .collect();
         out_rows(py, out, n, 6, b)
     }
 
@@ -82,7 +95,11 @@ impl Robot {
     ///
     /// Raises:
     ///     ShapeError: `q` is not of shape (6,).  NonFiniteError: NaN or inf in `q`.
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let a = as_f64(q, "q")?;
         let (n, b, s) = rows(&a, "q", 6)?;
         if n != 1 || b {
@@ -108,7 +125,10 @@ impl Robot {
         let a = as_f64(joints, "joints")?;
         let (n, b, s) = rows(&a, "joints", 3)?;
         check_finite("joints", s, 3)?;
-        let out: Vec<f64> = s.chunks_exact(3).flat_map(|j| self.inner.tcp_position(&to_3(j))).collect();
+        let out: Vec<f64> = s
+            .chunks_exact(3)
+            .flat_map(|j| self.inner.tcp_position(&to_3(j)))
+            .collect();
         out_rows(py, out, n, 3, b)
     }
 
@@ -116,7 +136,11 @@ impl Robot {
     ///
     /// Returns:
     ///     (K, 3) array of active joints, K in 0..=4, front branches first, elbow up first.
-    fn ik<'py>(&self, py: Python<'py>, position: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        position: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let a = as_f64(position, "position")?;
         let (n, b, s) = rows(&a, "position", 3)?;
         if n != 1 || b {
@@ -129,7 +153,11 @@ impl Robot {
     }
 
     /// Jacobian of the TCP position in the active joints, (3,) -> (3, 3).
-    fn jacobian<'py>(&self, py: Python<'py>, joints: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        joints: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let a = as_f64(joints, "joints")?;
         let (n, b, s) = rows(&a, "joints", 3)?;
         if n != 1 || b {
@@ -141,7 +169,12 @@ impl Robot {
     }
 
     /// The paper's transition f_s(s, a): (15,),(3,) -> (15,) or batched (N, 15),(N, 3) -> (N, 15).
-    fn f_s<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn f_s<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let sa = as_f64(state, "state")?;
         let aa = as_f64(action, "action")?;
         let (n, b, s) = rows(&sa, "state", STATE_DIM)?;
@@ -160,18 +193,30 @@ impl Robot {
     }
 
     /// The action model f_a(s, s') = (j' - j) / 0.125 (may leave [-1, 1]).
-    fn f_a<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, next_state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn f_a<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        next_state: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let sa = as_f64(state, "state")?;
         let na = as_f64(next_state, "next_state")?;
         let (n, b, s) = rows(&sa, "state", STATE_DIM)?;
         let (m, _, s2) = rows(&na, "next_state", STATE_DIM)?;
         if m != n {
-            return Err(shape_err("next_state", &format!("({n}, {STATE_DIM})"), &[m, STATE_DIM]));
+            return Err(shape_err(
+                "next_state",
+                &format!("({n}, {STATE_DIM})"),
+                &[m, STATE_DIM],
+            ));
         }
         check_finite("state", s, STATE_DIM)?;
         check_finite("next_state", s2, STATE_DIM)?;
-        let out: Vec<f64> =
-            s.chunks_exact(STATE_DIM).zip(s2.chunks_exact(STATE_DIM)).flat_map(|(x, y)| f_a(x, y)).collect();
+        let out: Vec<f64> = s
+            .chunks_exact(STATE_DIM)
+            .zip(s2.chunks_exact(STATE_DIM))
+            .flat_map(|(x, y)| f_a(x, y))
+            .collect();
         out_rows(py, out, n, 3, b)
     }
 }

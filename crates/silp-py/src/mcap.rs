@@ -40,10 +40,21 @@ pub fn record_mcap<'py>(
     success_radius: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !policy.is_callable() {
-        return Err(silp_err("InvalidInputError", "policy must be callable: state (1, 15) -> action (1, 3)".into()));
+        return Err(silp_err(
+            "InvalidInputError",
+            "policy must be callable: state (1, 15) -> action (1, 3)".into(),
+        ));
     }
     let two = 2i64.into_pyobject(py)?.into_any();
-    let cfg = make_config(task.unwrap_or(&two), max_steps, success_radius, "clip", None, None, 100)?;
+    let cfg = make_config(
+        task.unwrap_or(&two),
+        max_steps,
+        success_radius,
+        "clip",
+        None,
+        None,
+        100,
+    )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
     for i in 0..episodes {
         let s = split_seed(seed, i as u64);
@@ -51,13 +62,22 @@ pub fn record_mcap<'py>(
         env.reset(Some(s)).map_err(env_err)?;
         log.begin_episode(&env).map_err(env_err)?;
         while !env.is_done() {
-            let obs = PyArray1::from_slice(py, &env.observation()).reshape([1, silp_kin::STATE_DIM])?;
+            let obs =
+                PyArray1::from_slice(py, &env.observation()).reshape([1, silp_kin::STATE_DIM])?;
             let out = policy.call1((obs,))?;
             let a = as_f64(&out, "policy action")?;
             if a.len() != 3 {
-                return Err(silp_err("ShapeError", format!("policy returned an action of shape {:?}; expected (1, 3) or (3,)", a.shape())));
+                return Err(silp_err(
+                    "ShapeError",
+                    format!(
+                        "policy returned an action of shape {:?}; expected (1, 3) or (3,)",
+                        a.shape()
+                    ),
+                ));
             }
-            let s = a.as_slice().map_err(|e| silp_err("ShapeError", e.to_string()))?;
+            let s = a
+                .as_slice()
+                .map_err(|e| silp_err("ShapeError", e.to_string()))?;
             let (act, clipped) = env.check_action(s, i).map_err(env_err)?;
             let info = env.step_checked(&act, clipped).map_err(env_err)?;
             log.log_step(&env, &act, &info).map_err(env_err)?;

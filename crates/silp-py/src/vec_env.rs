@@ -1,6 +1,8 @@
 //! Python view of `silp_env::VecEnv`: batched stepping into numpy buffers, GIL released.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use silp_env::StepBuffers;
@@ -26,18 +28,28 @@ pub struct VecEnv {
     final_obs: Py<PyArray2<f64>>,
 }
 
-fn rw_2<'a, 'py>(a: &'a mut PyReadwriteArray2<'py, f64>, what: &str, n: usize) -> PyResult<&'a mut [f64]> {
+fn rw_2<'a, 'py>(
+    a: &'a mut PyReadwriteArray2<'py, f64>,
+    what: &str,
+    n: usize,
+) -> PyResult<&'a mut [f64]> {
     if a.shape() != [n, STATE_DIM] {
         return Err(shape_err(what, &format!("({n}, {STATE_DIM})"), a.shape()));
     }
-    a.as_slice_mut().map_err(|e| silp_err("ShapeError", format!("{what}: {e}")))
+    a.as_slice_mut()
+        .map_err(|e| silp_err("ShapeError", format!("{what}: {e}")))
 }
 
-fn rw_1<'a, 'py, T: numpy::Element>(a: &'a mut PyReadwriteArray1<'py, T>, what: &str, n: usize) -> PyResult<&'a mut [T]> {
+fn rw_1<'a, 'py, T: numpy::Element>(
+    a: &'a mut PyReadwriteArray1<'py, T>,
+    what: &str,
+    n: usize,
+) -> PyResult<&'a mut [T]> {
     if a.shape() != [n] {
         return Err(shape_err(what, &format!("({n},)"), a.shape()));
     }
-    a.as_slice_mut().map_err(|e| silp_err("ShapeError", format!("{what}: {e}")))
+    a.as_slice_mut()
+        .map_err(|e| silp_err("ShapeError", format!("{what}: {e}")))
 }
 
 impl VecEnv {
@@ -60,7 +72,11 @@ impl VecEnv {
             return Err(shape_err("actions", &format!("({n}, 3)"), a.shape()));
         }
         let (mut o, mut r) = (obs.try_readwrite()?, reward.try_readwrite()?);
-        let (mut te, mut tr, mut co) = (terminated.try_readwrite()?, truncated.try_readwrite()?, collided.try_readwrite()?);
+        let (mut te, mut tr, mut co) = (
+            terminated.try_readwrite()?,
+            truncated.try_readwrite()?,
+            collided.try_readwrite()?,
+        );
         let mut fo = final_obs.try_readwrite()?;
         let buffers = StepBuffers {
             obs: rw_2(&mut o, "obs", n)?,
@@ -71,7 +87,8 @@ impl VecEnv {
             final_obs: rw_2(&mut fo, "final_obs", n)?,
         };
         let inner = &mut self.inner;
-        py.detach(|| inner.step_into(acts, buffers)).map_err(env_err)
+        py.detach(|| inner.step_into(acts, buffers))
+            .map_err(env_err)
     }
 }
 
@@ -96,7 +113,15 @@ impl VecEnv {
         recovery_tries: u32,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
-        let cfg = make_config(task.unwrap_or(&two), max_steps, success_radius, action_mode, tool_length, urdf, recovery_tries)?;
+        let cfg = make_config(
+            task.unwrap_or(&two),
+            max_steps,
+            success_radius,
+            action_mode,
+            tool_length,
+            urdf,
+            recovery_tries,
+        )?;
         let inner = silp_env::VecEnv::new(cfg, num_envs, seed).map_err(env_err)?;
         let n = num_envs;
         Ok(Self {
@@ -130,7 +155,11 @@ impl VecEnv {
 
     /// Resets every env; returns the (N, 15) observation buffer.
     #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let obs = self.obs.bind(py).clone();
         {
             let mut o = obs.try_readwrite()?;
@@ -143,17 +172,30 @@ impl VecEnv {
     }
 
     /// Starts env `index` at a given episode; returns its (15,) state.
-    fn reset_to<'py>(&mut self, py: Python<'py>, index: usize, start_joints: &Bound<'py, PyAny>, obstacle: &Bound<'py, PyAny>, goal: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn reset_to<'py>(
+        &mut self,
+        py: Python<'py>,
+        index: usize,
+        start_joints: &Bound<'py, PyAny>,
+        obstacle: &Bound<'py, PyAny>,
+        goal: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.inner.len();
         if index >= n {
-            return Err(silp_err("InvalidInputError", format!("index {index} out of range for {n} envs")));
+            return Err(silp_err(
+                "InvalidInputError",
+                format!("index {index} out of range for {n} envs"),
+            ));
         }
         let ep = parse_episode(start_joints, obstacle, goal)?;
         let env = &mut self.inner.envs_mut()[index];
         env.reset_to(ep).map_err(env_err)?;
         let o = env.observation();
         let obs = self.obs.bind(py);
-        obs.try_readwrite()?.as_slice_mut().map_err(|e| silp_err("ShapeError", e.to_string()))?[index * STATE_DIM..(index + 1) * STATE_DIM]
+        obs.try_readwrite()?
+            .as_slice_mut()
+            .map_err(|e| silp_err("ShapeError", e.to_string()))?
+            [index * STATE_DIM..(index + 1) * STATE_DIM]
             .copy_from_slice(&o);
         Ok(PyArray1::from_slice(py, &o))
     }
@@ -178,7 +220,11 @@ impl VecEnv {
         Bound<'py, PyArray2<f64>>,
     )> {
         let (o, r) = (self.obs.bind(py).clone(), self.reward.bind(py).clone());
-        let (te, tr, co) = (self.terminated.bind(py).clone(), self.truncated.bind(py).clone(), self.collided.bind(py).clone());
+        let (te, tr, co) = (
+            self.terminated.bind(py).clone(),
+            self.truncated.bind(py).clone(),
+            self.collided.bind(py).clone(),
+        );
         let fo = self.final_obs.bind(py).clone();
         self.step_buffers(py, actions, &o, &r, &te, &tr, &co, &fo)?;
         Ok((o, r, te, tr, co, fo))
@@ -198,7 +244,9 @@ impl VecEnv {
         collided: &Bound<'_, PyArray1<bool>>,
         final_obs: &Bound<'_, PyArray2<f64>>,
     ) -> PyResult<()> {
-        self.step_buffers(py, actions, obs, reward, terminated, truncated, collided, final_obs)
+        self.step_buffers(
+            py, actions, obs, reward, terminated, truncated, collided, final_obs,
+        )
     }
 
     /// Current episode of every env, as a list of dicts.
@@ -207,7 +255,12 @@ impl VecEnv {
             .inner
             .envs()
             .iter()
-            .map(|e| e.episode().map(|ep| episode_dict(py, ep).map(|d| d.into_any())).transpose().map(|o| o.unwrap_or_else(|| py.None().into_bound(py))))
+            .map(|e| {
+                e.episode()
+                    .map(|ep| episode_dict(py, ep).map(|d| d.into_any()))
+                    .transpose()
+                    .map(|o| o.unwrap_or_else(|| py.None().into_bound(py)))
+            })
             .collect();
         PyList::new(py, items?)
     }

@@ -14,10 +14,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
-use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 use silp_env::{
-    reachable, Aabb, Contact, EnvConfig, EnvError, RapierScene, ReachEnv, SamplerStats, TaskId, TASK1_GOAL, TASK1_START,
+    reachable, Aabb, Contact, EnvConfig, EnvError, RapierScene, ReachEnv, SamplerStats, TaskId,
+    TASK1_GOAL, TASK1_START,
 };
+use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 
 /// ChaCha stream of the policy's random numbers. The env's episode stream is stream 0 of
 /// the same seed, so `--seed S` seeds both without the two sequences overlapping.
@@ -26,7 +27,11 @@ const POLICY_STREAM: u64 = 1;
 const POINTS_STREAM: u64 = 2;
 
 #[derive(Parser, Debug)]
-#[command(name = "silp-env", version, about = "SILP reaching environment: MCAP rollouts and sanity checks")]
+#[command(
+    name = "silp-env",
+    version,
+    about = "SILP reaching environment: MCAP rollouts and sanity checks"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -67,12 +72,23 @@ enum Actor {
 }
 
 impl Actor {
-    fn start(policy: Policy, env: &ReachEnv, args: &RolloutArgs, episode: u64, tally: &mut PrmTally) -> Result<Self> {
+    fn start(
+        policy: Policy,
+        env: &ReachEnv,
+        args: &RolloutArgs,
+        episode: u64,
+        tally: &mut PrmTally,
+    ) -> Result<Self> {
         Ok(match policy {
             Policy::Random => Actor::Random,
             Policy::Prm => {
                 let ep = env.episode().context("episode not started")?;
-                let cfg = PrmConfig { samples: usize::try_from(args.prm_samples)?, k: args.prm_k, seed: args.seed ^ episode, ..PrmConfig::default() };
+                let cfg = PrmConfig {
+                    samples: usize::try_from(args.prm_samples)?,
+                    k: args.prm_k,
+                    seed: args.seed ^ episode,
+                    ..PrmConfig::default()
+                };
                 let t0 = Instant::now();
                 let prm = PrmPlanner::build(env.arm(), ep.obstacle, &cfg)?;
                 let q = prm.query(&ep.start_joints, &ep.goal)?;
@@ -174,8 +190,10 @@ struct CheckArgs {
 }
 
 fn progress(len: u64, what: &str) -> Result<ProgressBar> {
-    let style = ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})")?
-        .progress_chars("=> ");
+    let style = ProgressStyle::with_template(
+        "{prefix} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+    )?
+    .progress_chars("=> ");
     let bar = ProgressBar::new(len).with_style(style);
     bar.set_prefix(what.to_string());
     Ok(bar)
@@ -189,7 +207,11 @@ fn policy_rng(seed: u64, stream: u64) -> ChaCha8Rng {
 
 fn rollout(args: &RolloutArgs) -> Result<()> {
     let defaults = EnvConfig::default();
-    let cfg = EnvConfig { task: args.task, max_steps: args.max_steps.unwrap_or(defaults.max_steps), ..defaults };
+    let cfg = EnvConfig {
+        task: args.task,
+        max_steps: args.max_steps.unwrap_or(defaults.max_steps),
+        ..defaults
+    };
     let max_steps = cfg.max_steps;
     let mut env = ReachEnv::new(cfg, args.seed).context("building the environment")?;
     let mut rng = policy_rng(args.seed, POLICY_STREAM);
@@ -283,7 +305,13 @@ struct Comparer {
 
 impl Comparer {
     fn new(backend: Backend) -> Self {
-        Self { backend, rapier: None, configs: 0, disagreements: 0, contact_mismatches: 0 }
+        Self {
+            backend,
+            rapier: None,
+            configs: 0,
+            disagreements: 0,
+            contact_mismatches: 0,
+        }
     }
 
     /// Called at the start of each episode.
@@ -321,7 +349,10 @@ impl Comparer {
 }
 
 fn check_task(task: TaskId, args: &CheckArgs, bar: &ProgressBar) -> Result<TaskReport> {
-    let cfg = EnvConfig { task, ..EnvConfig::default() };
+    let cfg = EnvConfig {
+        task,
+        ..EnvConfig::default()
+    };
     let workspace = cfg.workspace;
     let mut env = ReachEnv::new(cfg, args.seed).context("building the environment")?;
     let mut rng = policy_rng(args.seed, POLICY_STREAM);
@@ -330,7 +361,10 @@ fn check_task(task: TaskId, args: &CheckArgs, bar: &ProgressBar) -> Result<TaskR
     bar.set_message(task.to_string());
     for _ in 0..args.episodes {
         env.reset(None)?;
-        let obstacle = env.episode().map(|e| e.obstacle).context("reset left no episode")?;
+        let obstacle = env
+            .episode()
+            .map(|e| e.obstacle)
+            .context("reset left no episode")?;
         cmp.set_obstacle(&env, &obstacle);
         cmp.compare(&env, &env.joints(), &obstacle);
         while !env.is_done() {
@@ -363,7 +397,11 @@ fn check_task(task: TaskId, args: &CheckArgs, bar: &ProgressBar) -> Result<TaskR
         }
         reach.push((key, label, ok, args.points));
     }
-    let agreement = (args.backend != Backend::Fast).then_some((cmp.configs, cmp.disagreements, cmp.contact_mismatches));
+    let agreement = (args.backend != Backend::Fast).then_some((
+        cmp.configs,
+        cmp.disagreements,
+        cmp.contact_mismatches,
+    ));
     Ok(TaskReport {
         task,
         sampler: env.sampler_stats(),
@@ -385,7 +423,10 @@ fn report_json(args: &CheckArgs, reports: &[TaskReport]) -> Value {
                 .reach
                 .iter()
                 .map(|(key, _, ok, n)| {
-                    (key.to_string(), json!({"reachable": ok, "points": n, "fraction": ratio(*ok, *n)}))
+                    (
+                        key.to_string(),
+                        json!({"reachable": ok, "points": n, "fraction": ratio(*ok, *n)}),
+                    )
                 })
                 .collect();
             json!({
@@ -434,13 +475,27 @@ fn report_table(args: &CheckArgs, reports: &[TaskReport]) -> String {
     };
     row("sampler draws", &|r| r.sampler.draws.to_string());
     row("sampler accepted", &|r| r.sampler.accepted.to_string());
-    row("acceptance rate", &|r| format!("{:.4}", ratio(r.sampler.accepted, r.sampler.draws)));
-    row("rejected: not d2 > d1 > d3", &|r| r.sampler.order_rejected.to_string());
-    row("rejected: start unreachable", &|r| r.sampler.start_unreachable.to_string());
-    row("rejected: start colliding", &|r| r.sampler.start_colliding.to_string());
-    row("rejected: goal unreachable", &|r| r.sampler.goal_unreachable.to_string());
-    row("rejected: goal colliding", &|r| r.sampler.goal_colliding.to_string());
-    row("rejected: start at goal", &|r| r.sampler.start_at_goal.to_string());
+    row("acceptance rate", &|r| {
+        format!("{:.4}", ratio(r.sampler.accepted, r.sampler.draws))
+    });
+    row("rejected: not d2 > d1 > d3", &|r| {
+        r.sampler.order_rejected.to_string()
+    });
+    row("rejected: start unreachable", &|r| {
+        r.sampler.start_unreachable.to_string()
+    });
+    row("rejected: start colliding", &|r| {
+        r.sampler.start_colliding.to_string()
+    });
+    row("rejected: goal unreachable", &|r| {
+        r.sampler.goal_unreachable.to_string()
+    });
+    row("rejected: goal colliding", &|r| {
+        r.sampler.goal_colliding.to_string()
+    });
+    row("rejected: start at goal", &|r| {
+        r.sampler.start_at_goal.to_string()
+    });
     let mut regions: Vec<&str> = Vec::new();
     for r in reports {
         for (_, label, _, _) in &r.reach {
@@ -454,18 +509,31 @@ fn report_table(args: &CheckArgs, reports: &[TaskReport]) -> String {
             r.reach
                 .iter()
                 .find(|(_, label, _, _)| *label == region)
-                .map_or_else(|| "-".to_string(), |(_, _, ok, n)| format!("{:.4}", ratio(*ok, *n)))
+                .map_or_else(
+                    || "-".to_string(),
+                    |(_, _, ok, n)| format!("{:.4}", ratio(*ok, *n)),
+                )
         });
     }
     row("random actions: steps", &|r| r.steps.to_string());
     row("random actions: collisions", &|r| r.collisions.to_string());
-    row("random actions: collision rate", &|r| format!("{:.4}", ratio(r.collisions, r.steps)));
-    row("random actions: successes", &|r| format!("{}/{}", r.successes, r.episodes));
+    row("random actions: collision rate", &|r| {
+        format!("{:.4}", ratio(r.collisions, r.steps))
+    });
+    row("random actions: successes", &|r| {
+        format!("{}/{}", r.successes, r.episodes)
+    });
     if args.backend != Backend::Fast {
         let b = args.backend.name();
-        row(&format!("fast vs {b}: configurations"), &|r| r.agreement.map_or(0, |a| a.0).to_string());
-        row(&format!("fast vs {b}: disagreements"), &|r| r.agreement.map_or(0, |a| a.1).to_string());
-        row(&format!("fast vs {b}: first-contact mismatches"), &|r| r.agreement.map_or(0, |a| a.2).to_string());
+        row(&format!("fast vs {b}: configurations"), &|r| {
+            r.agreement.map_or(0, |a| a.0).to_string()
+        });
+        row(&format!("fast vs {b}: disagreements"), &|r| {
+            r.agreement.map_or(0, |a| a.1).to_string()
+        });
+        row(&format!("fast vs {b}: first-contact mismatches"), &|r| {
+            r.agreement.map_or(0, |a| a.2).to_string()
+        });
     }
     let label_w = rows.iter().map(|(l, _)| l.len()).max().unwrap_or(0);
     let col_w = 10;
@@ -497,7 +565,10 @@ fn check(args: &CheckArgs) -> Result<()> {
         None => vec![TaskId::Task1, TaskId::Task2, TaskId::Task3],
     };
     let bar = progress(args.episodes * tasks.len() as u64, "check")?;
-    let reports = tasks.iter().map(|&t| check_task(t, args, &bar)).collect::<Result<Vec<_>>>()?;
+    let reports = tasks
+        .iter()
+        .map(|&t| check_task(t, args, &bar))
+        .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
     if args.json {
         println!("{}", report_json(args, &reports));
