@@ -19,6 +19,7 @@ use crate::collision::ArmCollision;
 use crate::error::{EnvError, Result};
 use crate::reward::RewardConfig;
 use crate::safety_filter::{Filtered, SafetyFilter, SafetyFilterConfig};
+use crate::scenario::{Scenario, Scene};
 use crate::task::{Episode, SamplerStats, TaskId, TaskSampler};
 use crate::workspace::{Aabb, WORKSPACE};
 
@@ -54,6 +55,8 @@ pub struct EnvConfig {
     pub urdf: Option<std::path::PathBuf>,
     /// Pass every action through the QP safety filter first (`None`: off, the paper's env).
     pub safety_filter: Option<SafetyFilterConfig>,
+    /// How the obstacle and goal move during an episode (default static, the paper's).
+    pub scenario: Scenario,
 }
 
 impl Default for EnvConfig {
@@ -68,6 +71,7 @@ impl Default for EnvConfig {
             tool_length: None,
             urdf: None,
             safety_filter: None,
+            scenario: Scenario::default(),
         }
     }
 }
@@ -95,6 +99,7 @@ impl EnvConfig {
         if let Some(f) = &self.safety_filter {
             f.validate()?;
         }
+        self.scenario.validate()?;
         Ok(())
     }
 
@@ -131,6 +136,8 @@ pub struct StepInfo {
     pub recovery_action: Option<[f64; 3]>,
     /// With the safety filter on: what it did (its `action` is the one executed).
     pub filter: Option<Filtered>,
+    /// The scenario moved the obstacle or the goal after this step.
+    pub scene_moved: bool,
 }
 
 /// A single reaching environment with its own seeded random stream.
@@ -143,6 +150,7 @@ pub struct ReachEnv {
     joints: [f64; 3],
     ee: [f64; 3],
     episode: Option<Episode>,
+    scene: Option<Scene>,
     t: u32,
     done: bool,
 }
@@ -165,6 +173,7 @@ impl ReachEnv {
             joints: [0.0; 3],
             ee: [0.0; 3],
             episode: None,
+            scene: None,
             t: 0,
             done: true,
         }
@@ -182,9 +191,13 @@ impl ReachEnv {
     pub fn arm(&self) -> &ArmCollision {
         &self.arm
     }
-    /// The current episode, if one was started.
+    /// The current episode as it started, if one was started.
     pub fn episode(&self) -> Option<&Episode> {
         self.episode.as_ref()
+    }
+    /// The obstacle and goal now (they move under a dynamic [`Scenario`]).
+    pub fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
     }
     /// Current active joints.
     pub fn joints(&self) -> [f64; 3] {
@@ -249,6 +262,12 @@ impl ReachEnv {
     }
 
     fn start(&mut self, ep: Episode) {
+        self.scene = Some(Scene::start(
+            &self.cfg.scenario,
+            ep.obstacle,
+            ep.goal,
+            &mut self.rng,
+        ));
         self.joints = ep.start_joints;
         self.ee = ep.start_ee;
         self.episode = Some(ep);
@@ -260,9 +279,9 @@ impl ReachEnv {
     pub fn observe(&self, out: &mut [f64]) {
         out[0..3].copy_from_slice(&self.joints);
         out[3..6].copy_from_slice(&self.ee);
-        if let Some(ep) = &self.episode {
-            out[6..12].copy_from_slice(&ep.obstacle.to_paper());
-            out[12..15].copy_from_slice(&ep.goal);
+        if let Some(sc) = &self.scene {
+            out[6..12].copy_from_slice(&sc.obstacle.to_paper());
+            out[12..15].copy_from_slice(&sc.goal);
         }
     }
 
@@ -320,7 +339,7 @@ impl ReachEnv {
 
     /// [`Self::step`] for an action already checked by [`Self::check_action`].
     pub fn step_checked(&mut self, a: &[f64; 3], clipped: bool) -> Result<StepInfo> {
-        let Some(ep) = self.episode.filter(|_| !self.done) else {
+        let Some(mut scene) = self.scene.filter(|_| !self.done) else {
             return Err(EnvError::NeedsReset);
         };
         let mut info = StepInfo {
@@ -333,7 +352,7 @@ impl ReachEnv {
                 &self.arm,
                 &self.joints,
                 &a,
-                &ep.obstacle,
+                &scene.obstacle,
                 &self.cfg.workspace,
             )?;
             a = f.action;
@@ -341,11 +360,11 @@ impl ReachEnv {
         }
         let next = self.robot().step_joints(&self.joints, &a);
         self.t += 1;
-        match self.valid(&next, &ep.obstacle) {
+        match self.valid(&next, &scene.obstacle) {
             Some(ee) => {
                 self.joints = next;
                 self.ee = ee;
-                info.reward = self.cfg.reward.reward(&ee, &ep.goal, false);
+                info.reward = self.cfg.reward.reward(&ee, &scene.goal, false);
             }
             None => {
                 info.collided = true;
@@ -353,7 +372,7 @@ impl ReachEnv {
                 for _ in 0..self.cfg.recovery_tries {
                     let ar: [f64; 3] = std::array::from_fn(|_| self.rng.random_range(-1.0..=1.0));
                     let jr = self.robot().step_joints(&self.joints, &ar);
-                    if let Some(ee) = self.valid(&jr, &ep.obstacle) {
+                    if let Some(ee) = self.valid(&jr, &scene.obstacle) {
                         self.joints = jr;
                         self.ee = ee;
                         info.recovery_action = Some(ar);
@@ -362,10 +381,25 @@ impl ReachEnv {
                 }
             }
         }
-        info.success = self.cfg.reward.is_success(&self.ee, &ep.goal);
+        info.success = self.cfg.reward.is_success(&self.ee, &scene.goal);
         info.terminated = info.success;
         info.truncated = !info.terminated && self.t >= self.cfg.max_steps;
         self.done = info.terminated || info.truncated;
+        if !self.done {
+            let r = self.cfg.reward.success_radius;
+            let sc = self.cfg.scenario;
+            info.scene_moved = scene.advance(
+                &sc,
+                self.t,
+                &self.arm,
+                &self.joints,
+                &self.ee,
+                &self.cfg.workspace,
+                r,
+                &mut self.rng,
+            )?;
+            self.scene = Some(scene);
+        }
         Ok(info)
     }
 }

@@ -17,6 +17,16 @@ pub enum EnvError {
         /// The valid names.
         valid: &'static str,
     },
+    /// A name (scenario, ...) that does not exist.
+    #[error("unknown {what} {given:?}; valid: {valid}")]
+    UnknownName {
+        /// What kind of name.
+        what: &'static str,
+        /// What was asked for.
+        given: String,
+        /// The valid names.
+        valid: &'static str,
+    },
     /// An action entry is NaN or infinite.
     #[error("action of env {env} has non-finite entry [{index}] = {value}")]
     NonFiniteAction {

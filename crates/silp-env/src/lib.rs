@@ -24,6 +24,7 @@ mod policy;
 mod rapier_world;
 mod reward;
 mod safety_filter;
+mod scenario;
 mod task;
 mod vec_env;
 mod workspace;
@@ -39,6 +40,7 @@ pub use reward::{distance, RewardConfig};
 pub use safety_filter::{
     ConstraintKind, FilterOutcome, Filtered, LinearConstraint, SafetyFilter, SafetyFilterConfig,
 };
+pub use scenario::{Scenario, ScenarioKind, Scene, SCENARIO_NAMES};
 pub use task::{
     reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, TASK1_GOAL,
     TASK1_OBSTACLE_XY, TASK1_START, TASK_NAMES,

@@ -335,6 +335,12 @@ impl McapRolloutWriter {
             output_error(&self.path, "log_step: no open episode (call begin_episode)")
         })?;
         let tick = self.tick.map_or(0, |t| t + 1);
+        if info.scene_moved {
+            if let Some(scene) = env.scene() {
+                self.emit_moving_scene(tick, env, open.index, &scene.obstacle, &scene.goal)?;
+                open.goal = scene.goal;
+            }
+        }
         let joints = env.joints();
         let ee = env.ee();
         let q6 = full_joints(&joints);
@@ -410,6 +416,49 @@ impl McapRolloutWriter {
             self.end_episode()?;
         }
         Ok(())
+    }
+
+    /// Re-sends the `obstacle` and `goal` entities of `/scene` after a dynamic scenario
+    /// moved them (same ids, so viewers replace them).
+    fn emit_moving_scene(
+        &mut self,
+        tick: u64,
+        env: &ReachEnv,
+        episode: u64,
+        obstacle: &Aabb,
+        goal: &[f64; 3],
+    ) -> Result<()> {
+        let metadata = vec![
+            KeyValue {
+                key: "task",
+                value: env.config().task.to_string(),
+            },
+            KeyValue {
+                key: "episode",
+                value: episode.to_string(),
+            },
+            KeyValue {
+                key: "scenario",
+                value: env.config().scenario.kind.to_string(),
+            },
+        ];
+        let goal_d = 2.0 * env.config().reward.success_radius;
+        let update = SceneUpdate {
+            deletions: [],
+            entities: vec![
+                Entity {
+                    metadata: metadata.clone(),
+                    cubes: vec![Primitive::aabb(obstacle, OBSTACLE_COLOR)],
+                    ..Entity::new(tick, "obstacle")
+                },
+                Entity {
+                    metadata,
+                    spheres: vec![Primitive::sphere(goal, goal_d, GOAL_COLOR)],
+                    ..Entity::new(tick, "goal")
+                },
+            ],
+        };
+        self.emit(self.ids.scene, tick, &update)
     }
 
     /// Closes the open episode, writing its `/episode` summary at the tick of its last

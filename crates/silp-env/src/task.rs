@@ -134,6 +134,15 @@ fn check_point(arm: &ArmCollision, p: &[f64; 3], obstacle: &Aabb) -> Result<Poin
         .map_or(PointCheck::Colliding, |s| PointCheck::Ok(s.joints)))
 }
 
+/// Whether `goal` is reachable with the gripper down by a configuration that does not
+/// touch `obstacle` (the sampler's goal test, reused by moving scenes).
+pub(crate) fn goal_is_valid(arm: &ArmCollision, goal: &[f64; 3], obstacle: &Aabb) -> Result<bool> {
+    Ok(matches!(
+        check_point(arm, goal, obstacle)?,
+        PointCheck::Ok(_)
+    ))
+}
+
 /// Draws episodes of a task.
 #[derive(Clone, Debug)]
 pub struct TaskSampler {

@@ -5,5 +5,6 @@ mod env;
 mod mcap_log;
 mod policy;
 mod safety_filter;
+mod scenario;
 mod task;
 mod vec_env;

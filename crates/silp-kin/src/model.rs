@@ -237,29 +237,30 @@ impl RobotModel {
                 })?;
             for c in &link.collision {
                 let o = urdf_pose(&c.origin);
-                let shape =
-                    match &c.geometry {
-                        urdf_rs::Geometry::Capsule { radius, length } => LinkShape::Capsule {
-                            a: o * Point3::new(0.0, 0.0, -length / 2.0),
-                            b: o * Point3::new(0.0, 0.0, length / 2.0),
-                            radius: *radius,
-                        },
-                        urdf_rs::Geometry::Sphere { radius } => LinkShape::Capsule {
-                            a: o * Point3::origin(),
-                            b: o * Point3::origin(),
-                            radius: *radius,
-                        },
-                        urdf_rs::Geometry::Box { size } => LinkShape::Cuboid {
-                            origin: o,
-                            half: Vector3::new(size[0], size[1], size[2]) / 2.0,
-                        },
-                        other => return Err(bad(
+                let shape = match &c.geometry {
+                    urdf_rs::Geometry::Capsule { radius, length } => LinkShape::Capsule {
+                        a: o * Point3::new(0.0, 0.0, -length / 2.0),
+                        b: o * Point3::new(0.0, 0.0, length / 2.0),
+                        radius: *radius,
+                    },
+                    urdf_rs::Geometry::Sphere { radius } => LinkShape::Capsule {
+                        a: o * Point3::origin(),
+                        b: o * Point3::origin(),
+                        radius: *radius,
+                    },
+                    urdf_rs::Geometry::Box { size } => LinkShape::Cuboid {
+                        origin: o,
+                        half: Vector3::new(size[0], size[1], size[2]) / 2.0,
+                    },
+                    other => {
+                        return Err(bad(
                             format!("link '{name}' collision"),
                             format!(
                                 "geometry {other:?} is not supported; use capsule, sphere or box"
                             ),
-                        )),
-                    };
+                        ))
+                    }
+                };
                 colliders.push(Collider {
                     link: k,
                     link_name: name.clone(),

@@ -15,8 +15,9 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
 use silp_env::{
-    reachable, Aabb, Contact, EnvConfig, EnvError, RapierScene, ReachEnv, SamplerStats, TaskId,
-    TASK1_GOAL, TASK1_START,
+    reachable, Aabb, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy, RapierScene,
+    ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId, TASK1_GOAL,
+    TASK1_START,
 };
 use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 
@@ -46,8 +47,8 @@ enum Command {
     Check(CheckArgs),
 }
 
-/// The policy that picks actions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+/// The policy that picks actions: `random`, `prm`, or a path to an `actor.safetensors`.
+#[derive(Clone, Debug, PartialEq, Eq)]
 enum Policy {
     /// Uniform random actions in [-1, 1]^3.
     Random,
@@ -55,6 +56,33 @@ enum Policy {
     /// per episode, A* from the start to a goal configuration, the path split into actions
     /// of at most 0.125 rad per joint; zero actions once the path is done or when none was found.
     Prm,
+    /// A trained actor exported by `silp-train`, run natively (no Python).
+    Actor(PathBuf),
+}
+
+fn parse_policy(s: &str) -> std::result::Result<Policy, String> {
+    match s {
+        "random" => Ok(Policy::Random),
+        "prm" => Ok(Policy::Prm),
+        p if p.ends_with(".safetensors") => Ok(Policy::Actor(PathBuf::from(p))),
+        other => Err(format!(
+            "unknown policy {other:?}; valid: random, prm, or a path to an actor .safetensors file"
+        )),
+    }
+}
+
+impl Policy {
+    fn name(&self) -> String {
+        match self {
+            Policy::Random => "random".into(),
+            Policy::Prm => "prm".into(),
+            Policy::Actor(p) => p.display().to_string(),
+        }
+    }
+}
+
+fn parse_scenario(s: &str) -> std::result::Result<ScenarioKind, EnvError> {
+    s.parse()
 }
 
 /// What the PRM policy did over a rollout.
@@ -66,14 +94,16 @@ struct PrmTally {
 }
 
 /// Per-episode action source.
-enum Actor {
+enum Actor<'p> {
     Random,
     Script(std::collections::VecDeque<[f64; 3]>),
+    Native(&'p mut NativePolicy),
 }
 
-impl Actor {
+impl<'p> Actor<'p> {
     fn start(
-        policy: Policy,
+        policy: &Policy,
+        native: Option<&'p mut NativePolicy>,
         env: &ReachEnv,
         args: &RolloutArgs,
         episode: u64,
@@ -81,6 +111,7 @@ impl Actor {
     ) -> Result<Self> {
         Ok(match policy {
             Policy::Random => Actor::Random,
+            Policy::Actor(_) => Actor::Native(native.context("actor policy not loaded")?),
             Policy::Prm => {
                 let ep = env.episode().context("episode not started")?;
                 let cfg = PrmConfig {
@@ -106,11 +137,12 @@ impl Actor {
         })
     }
 
-    fn act(&mut self, rng: &mut ChaCha8Rng) -> [f64; 3] {
-        match self {
+    fn act(&mut self, rng: &mut ChaCha8Rng, env: &ReachEnv) -> Result<[f64; 3]> {
+        Ok(match self {
             Actor::Random => std::array::from_fn(|_| rng.random_range(-1.0..=1.0)),
             Actor::Script(q) => q.pop_front().unwrap_or([0.0; 3]),
-        }
+            Actor::Native(p) => p.act(&env.observation())?,
+        })
     }
 }
 
@@ -150,9 +182,18 @@ struct RolloutArgs {
     /// Seed of the env's episode stream; the policy draws from another stream of the same seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Policy that picks the actions.
-    #[arg(long, value_enum, default_value_t = Policy::Random)]
+    /// Policy that picks the actions: random, prm, or a trained actor's .safetensors file.
+    #[arg(long, value_parser = parse_policy, default_value = "random")]
     policy: Policy,
+    /// Dynamic scenario: static, obstacle-jump, goal-jump, jump, obstacle-drift, goal-drift.
+    #[arg(long, value_parser = parse_scenario, default_value = "static")]
+    scenario: ScenarioKind,
+    /// Pass every action through the QP safety filter.
+    #[arg(long)]
+    safety_filter: bool,
+    /// Safety filter clearance to the obstacle and table (m).
+    #[arg(long, default_value_t = SafetyFilterConfig::default().margin)]
+    safety_margin: f64,
     /// Output MCAP file (created or overwritten).
     #[arg(long)]
     out: PathBuf,
@@ -207,12 +248,22 @@ fn policy_rng(seed: u64, stream: u64) -> ChaCha8Rng {
 
 fn rollout(args: &RolloutArgs) -> Result<()> {
     let defaults = EnvConfig::default();
+    let safety_filter = args.safety_filter.then_some(SafetyFilterConfig {
+        margin: args.safety_margin,
+        ..SafetyFilterConfig::default()
+    });
     let cfg = EnvConfig {
         task: args.task,
         max_steps: args.max_steps.unwrap_or(defaults.max_steps),
+        scenario: Scenario::of(args.scenario),
+        safety_filter,
         ..defaults
     };
     let max_steps = cfg.max_steps;
+    let mut native = match &args.policy {
+        Policy::Actor(p) => Some(NativePolicy::load(p)?),
+        _ => None,
+    };
     let mut env = ReachEnv::new(cfg, args.seed).context("building the environment")?;
     let mut rng = policy_rng(args.seed, POLICY_STREAM);
     let mut log = McapRolloutWriter::create(&args.out)?;
@@ -220,7 +271,9 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         ("task", args.task.to_string()),
         ("episodes", args.episodes.to_string()),
         ("seed", args.seed.to_string()),
-        ("policy", format!("{:?}", args.policy).to_lowercase()),
+        ("policy", args.policy.name()),
+        ("scenario", args.scenario.to_string()),
+        ("safety_filter", args.safety_filter.to_string()),
         ("max_steps", max_steps.to_string()),
         ("silp_env_version", env!("CARGO_PKG_VERSION").to_string()),
     ]
@@ -232,13 +285,26 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     let bar = progress(args.episodes, "rollout")?;
     bar.set_message("episodes");
     let mut tally = PrmTally::default();
+    let (mut projected, mut relaxed) = (0u64, 0u64);
     for episode in 0..args.episodes {
         env.reset(None)?;
         log.begin_episode(&env)?;
-        let mut actor = Actor::start(args.policy, &env, args, episode, &mut tally)?;
+        let mut actor = Actor::start(
+            &args.policy,
+            native.as_mut(),
+            &env,
+            args,
+            episode,
+            &mut tally,
+        )?;
         while !env.is_done() {
-            let a = actor.act(&mut rng);
+            let a = actor.act(&mut rng, &env)?;
             let info = env.step(&a)?;
+            match info.filter.map(|f| f.outcome) {
+                Some(FilterOutcome::Projected) => projected += 1,
+                Some(FilterOutcome::Relaxed { .. }) => relaxed += 1,
+                _ => {}
+            }
             log.log_step(&env, &a, &info)?;
         }
         bar.inc(1);
@@ -257,6 +323,12 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         args.out.display(),
         start.elapsed().as_secs_f64()
     );
+    if args.safety_filter {
+        println!(
+            "safety filter (margin {} m): {projected} actions projected, {relaxed} relaxed (infeasible QP fallback)",
+            args.safety_margin
+        );
+    }
     if tally.queries > 0 {
         tally.seconds.sort_by(f64::total_cmp);
         println!(
@@ -368,7 +440,7 @@ fn check_task(task: TaskId, args: &CheckArgs, bar: &ProgressBar) -> Result<TaskR
         cmp.set_obstacle(&env, &obstacle);
         cmp.compare(&env, &env.joints(), &obstacle);
         while !env.is_done() {
-            let a = Actor::Random.act(&mut rng);
+            let a = Actor::Random.act(&mut rng, &env)?;
             let commanded = env.robot().step_joints(&env.joints(), &a);
             cmp.compare(&env, &commanded, &obstacle);
             let info = env.step(&a)?;
