@@ -28,6 +28,9 @@ def record_mcap(
     seed: int = 0,
     max_steps: int = 100,
     success_radius: float = 0.05,
+    scenario: str = "static",
+    safety_filter: bool = False,
+    safety_margin: float = 0.02,
 ) -> dict[str, Any]:
     """Rolls out ``policy`` on the evaluation episodes of ``task`` and writes an MCAP file."""
 
@@ -88,6 +91,9 @@ class Env:
         tool_length: float | None = None,
         urdf: str | PathLike[str] | None = None,
         recovery_tries: int = 100,
+        scenario: str = "static",
+        safety_filter: bool = False,
+        safety_margin: float = 0.02,
     ) -> Env: ...
     def reset(self, seed: int | None = None) -> _F64: ...
     def reset_to(self, start_joints: _ArrayLike, obstacle: _ArrayLike, goal: _ArrayLike) -> _F64: ...
@@ -107,6 +113,18 @@ class Env:
     @property
     def robot(self) -> Robot: ...
     def sampler_stats(self) -> dict[str, int]: ...
+    def filter_stats(self) -> dict[str, int]: ...
+
+@final
+class NativePolicy:
+    """A trained actor (``actor.safetensors``) run in Rust without torch."""
+
+    def __new__(cls, path: str | PathLike[str]) -> NativePolicy: ...
+    @property
+    def hidden(self) -> list[int]: ...
+    @property
+    def algo(self) -> str: ...
+    def act(self, obs: _ArrayLike) -> _F64: ...
 
 @final
 class VecEnv:
@@ -123,7 +141,11 @@ class VecEnv:
         tool_length: float | None = None,
         urdf: str | PathLike[str] | None = None,
         recovery_tries: int = 100,
+        scenario: str = "static",
+        safety_filter: bool = False,
+        safety_margin: float = 0.02,
     ) -> VecEnv: ...
+    def filter_stats(self) -> dict[str, int]: ...
     @property
     def num_envs(self) -> int: ...
     @property

@@ -18,6 +18,9 @@ __all__ = [
     "EpisodeOverError",
     "SamplerError",
     "OutputError",
+    "PolicyNotFoundError",
+    "PolicyFormatError",
+    "SafetyFilterError",
 ]
 
 
@@ -67,3 +70,15 @@ class SamplerError(SilpError, RuntimeError):
 
 class OutputError(SilpError, OSError):
     """Writing an output file failed."""
+
+
+class PolicyNotFoundError(SilpError, FileNotFoundError):
+    """A policy (actor .safetensors) file does not exist or cannot be read."""
+
+
+class PolicyFormatError(SilpError, ValueError):
+    """A policy file is not an actor silp-train wrote (the message names the tensor and the shape expected)."""
+
+
+class SafetyFilterError(SilpError, RuntimeError):
+    """The safety filter's QP solver failed (an infeasible QP uses the documented fallback instead)."""

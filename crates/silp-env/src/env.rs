@@ -18,7 +18,7 @@ use silp_kin::{RobotModel, STATE_DIM};
 use crate::collision::ArmCollision;
 use crate::error::{EnvError, Result};
 use crate::reward::RewardConfig;
-use crate::safety_filter::{Filtered, SafetyFilter, SafetyFilterConfig};
+use crate::safety_filter::{FilterOutcome, Filtered, SafetyFilter, SafetyFilterConfig};
 use crate::scenario::{Scenario, Scene};
 use crate::task::{Episode, SamplerStats, TaskId, TaskSampler};
 use crate::workspace::{Aabb, WORKSPACE};
@@ -140,6 +140,17 @@ pub struct StepInfo {
     pub scene_moved: bool,
 }
 
+/// What the safety filter did over an env's life (see [`ReachEnv::filter_stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FilterStats {
+    /// Steps filtered.
+    pub steps: u64,
+    /// Actions the QP changed.
+    pub projected: u64,
+    /// Steps where the QP was infeasible and the relaxed fallback was used.
+    pub relaxed: u64,
+}
+
 /// A single reaching environment with its own seeded random stream.
 #[derive(Clone, Debug)]
 pub struct ReachEnv {
@@ -153,6 +164,7 @@ pub struct ReachEnv {
     scene: Option<Scene>,
     t: u32,
     done: bool,
+    filter_stats: FilterStats,
 }
 
 impl ReachEnv {
@@ -176,6 +188,7 @@ impl ReachEnv {
             scene: None,
             t: 0,
             done: true,
+            filter_stats: FilterStats::default(),
         }
     }
 
@@ -214,6 +227,10 @@ impl ReachEnv {
     /// Whether the episode has ended.
     pub fn is_done(&self) -> bool {
         self.done
+    }
+    /// Safety filter counts since construction (all zero when the filter is off).
+    pub fn filter_stats(&self) -> FilterStats {
+        self.filter_stats
     }
     /// Sampler counts since construction.
     pub fn sampler_stats(&self) -> SamplerStats {
@@ -357,6 +374,12 @@ impl ReachEnv {
             )?;
             a = f.action;
             info.filter = Some(f);
+            self.filter_stats.steps += 1;
+            match f.outcome {
+                FilterOutcome::Projected => self.filter_stats.projected += 1,
+                FilterOutcome::Relaxed { .. } => self.filter_stats.relaxed += 1,
+                FilterOutcome::Unchanged => {}
+            }
         }
         let next = self.robot().step_joints(&self.joints, &a);
         self.t += 1;

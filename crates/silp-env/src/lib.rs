@@ -32,7 +32,7 @@ mod workspace;
 pub use collision::{
     ArmCollision, Contact, PlacedShape, Proximity, MAX_FRAMES, TABLE_EXEMPT_LINKS,
 };
-pub use env::{ActionMode, EnvConfig, ReachEnv, StepInfo};
+pub use env::{ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo};
 pub use error::{EnvError, Result};
 pub use policy::NativePolicy;
 pub use rapier_world::RapierScene;

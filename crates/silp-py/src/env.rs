@@ -3,7 +3,10 @@
 use numpy::{PyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use silp_env::{Aabb, ActionMode, EnvConfig, Episode, ReachEnv, RewardConfig, TaskId};
+use silp_env::{
+    Aabb, ActionMode, EnvConfig, Episode, FilterStats, ReachEnv, RewardConfig, SafetyFilterConfig,
+    Scenario, TaskId,
+};
 use silp_kin::STATE_DIM;
 
 use crate::arrays::{as_f64, check_finite, rows};
@@ -34,6 +37,9 @@ pub fn make_config(
     tool_length: Option<f64>,
     urdf: Option<std::path::PathBuf>,
     recovery_tries: u32,
+    scenario: &str,
+    safety_filter: bool,
+    safety_margin: f64,
 ) -> PyResult<EnvConfig> {
     let action_mode = match action_mode {
         "clip" => ActionMode::Clip,
@@ -56,6 +62,11 @@ pub fn make_config(
         tool_length,
         urdf,
         recovery_tries,
+        scenario: Scenario::of(scenario.parse().map_err(env_err)?),
+        safety_filter: safety_filter.then_some(SafetyFilterConfig {
+            margin: safety_margin,
+            ..SafetyFilterConfig::default()
+        }),
         ..EnvConfig::default()
     };
     cfg.validate().map_err(env_err)?;
@@ -101,6 +112,15 @@ pub fn parse_episode(
     })
 }
 
+/// Safety filter counts as a dict.
+pub fn filter_dict<'py>(py: Python<'py>, f: &FilterStats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("steps", f.steps)?;
+    d.set_item("projected", f.projected)?;
+    d.set_item("relaxed", f.relaxed)?;
+    Ok(d)
+}
+
 /// Episode as a dict of arrays.
 pub fn episode_dict<'py>(py: Python<'py>, ep: &Episode) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -133,11 +153,15 @@ impl Env {
     ///     tool_length: flange to TCP length in metres (default from the URDF, 0.235).
     ///     urdf: path of a URDF to use instead of the shipped UR5e.
     ///     recovery_tries: random actions tried to continue after a collision.
+    ///     scenario: "static" (the paper's), "obstacle-jump", "goal-jump", "jump",
+    ///         "obstacle-drift" or "goal-drift": how the obstacle/goal move in an episode.
+    ///     safety_filter: pass every action through the QP safety filter.
+    ///     safety_margin: the filter's clearance to the obstacle and the table (m).
     ///
     /// Raises:
     ///     UnknownNameError, InvalidConfigError, UrdfError, UrdfNotFoundError.
     #[new]
-    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100))]
+    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -149,6 +173,9 @@ impl Env {
         tool_length: Option<f64>,
         urdf: Option<std::path::PathBuf>,
         recovery_tries: u32,
+        scenario: &str,
+        safety_filter: bool,
+        safety_margin: f64,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let task = task.unwrap_or(&two);
@@ -160,6 +187,9 @@ impl Env {
             tool_length,
             urdf,
             recovery_tries,
+            scenario,
+            safety_filter,
+            safety_margin,
         )?;
         Ok(Self {
             inner: ReachEnv::new(cfg, seed).map_err(env_err)?,
@@ -241,14 +271,19 @@ impl Env {
             return Err(shape_err("joints", "(3,)", &[n, 3]));
         }
         check_finite("joints", s, 3)?;
-        let ep = self
+        let sc = self
             .inner
-            .episode()
+            .scene()
             .ok_or_else(|| env_err(silp_env::EnvError::NeedsReset))?;
         let j = [s[0], s[1], s[2]];
         let ee = self.inner.robot().tcp_position(&j);
         Ok(!self.inner.config().workspace.contains(&ee)
-            || self.inner.arm().check(&j, &ep.obstacle).is_collision())
+            || self.inner.arm().check(&j, &sc.obstacle).is_collision())
+    }
+
+    /// Safety filter counts since construction: dict(steps, projected, relaxed).
+    fn filter_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        filter_dict(py, &self.inner.filter_stats())
     }
 
     /// The current episode as a dict (start_joints, start_ee, obstacle, goal), or None.

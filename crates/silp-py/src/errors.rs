@@ -47,6 +47,10 @@ pub fn env_err(e: EnvError) -> PyErr {
         EnvError::SamplerExhausted { .. } => "SamplerError",
         EnvError::InvalidState { .. } => "InvalidInputError",
         EnvError::Output { .. } => "OutputError",
+        EnvError::UnknownName { .. } => "UnknownNameError",
+        EnvError::PolicyNotFound { .. } => "PolicyNotFoundError",
+        EnvError::PolicyFormat { .. } => "PolicyFormatError",
+        EnvError::SafetyFilter { .. } => "SafetyFilterError",
         _ => "SilpError",
     };
     silp_err(name, e.to_string())

@@ -10,6 +10,7 @@ mod errors;
 mod graph;
 mod kin;
 mod mcap;
+mod policy;
 mod vec_env;
 
 use pyo3::prelude::*;
@@ -21,6 +22,7 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<kin::Robot>()?;
     m.add_class::<env::Env>()?;
     m.add_class::<vec_env::VecEnv>()?;
+    m.add_class::<policy::NativePolicy>()?;
     m.add("STATE_DIM", silp_kin::STATE_DIM)?;
     m.add("ACTION_SCALE", silp_kin::ACTION_SCALE)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

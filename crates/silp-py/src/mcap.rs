@@ -19,7 +19,8 @@ use crate::errors::{env_err, silp_err};
 /// Args:
 ///     path: output file.
 ///     policy: callable mapping a (1, 15) float64 state array to a (1, 3) or (3,) action.
-///     task, episodes, seed, max_steps, success_radius: as for `VecEnv`.
+///     task, episodes, seed, max_steps, success_radius, scenario, safety_filter,
+///     safety_margin: as for `VecEnv`.
 ///
 /// Returns:
 ///     dict with episodes, steps, successes, collisions.
@@ -27,7 +28,7 @@ use crate::errors::{env_err, silp_err};
 /// Raises:
 ///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
 #[pyfunction]
-#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05))]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02))]
 #[allow(clippy::too_many_arguments)]
 pub fn record_mcap<'py>(
     py: Python<'py>,
@@ -38,6 +39,9 @@ pub fn record_mcap<'py>(
     seed: u64,
     max_steps: u32,
     success_radius: f64,
+    scenario: &str,
+    safety_filter: bool,
+    safety_margin: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !policy.is_callable() {
         return Err(silp_err(
@@ -54,6 +58,9 @@ pub fn record_mcap<'py>(
         None,
         None,
         100,
+        scenario,
+        safety_filter,
+        safety_margin,
     )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
     for i in 0..episodes {

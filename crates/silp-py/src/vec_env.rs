@@ -9,7 +9,7 @@ use silp_env::StepBuffers;
 use silp_kin::STATE_DIM;
 
 use crate::arrays::{as_f64, rows};
-use crate::env::{episode_dict, make_config, parse_episode, stats_dict};
+use crate::env::{episode_dict, filter_dict, make_config, parse_episode, stats_dict};
 use crate::errors::{env_err, shape_err, silp_err};
 
 /// N environments stepped in one call with same-step auto-reset.
@@ -98,7 +98,7 @@ impl VecEnv {
     ///
     /// Args: as `Env`, plus `num_envs` (>= 1).
     #[new]
-    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100))]
+    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -111,6 +111,9 @@ impl VecEnv {
         tool_length: Option<f64>,
         urdf: Option<std::path::PathBuf>,
         recovery_tries: u32,
+        scenario: &str,
+        safety_filter: bool,
+        safety_margin: f64,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let cfg = make_config(
@@ -121,6 +124,9 @@ impl VecEnv {
             tool_length,
             urdf,
             recovery_tries,
+            scenario,
+            safety_filter,
+            safety_margin,
         )?;
         let inner = silp_env::VecEnv::new(cfg, num_envs, seed).map_err(env_err)?;
         let n = num_envs;
@@ -133,6 +139,18 @@ impl VecEnv {
             collided: PyArray1::from_vec(py, vec![false; n]).unbind(),
             final_obs: PyArray2::zeros(py, [n, STATE_DIM], false).unbind(),
         })
+    }
+
+    /// Safety filter counts summed over the envs: dict(steps, projected, relaxed).
+    fn filter_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let mut t = silp_env::FilterStats::default();
+        for e in self.inner.envs() {
+            let f = e.filter_stats();
+            t.steps += f.steps;
+            t.projected += f.projected;
+            t.relaxed += f.relaxed;
+        }
+        filter_dict(py, &t)
     }
 
     /// Number of environments.
