@@ -1,11 +1,18 @@
-"""Aggregates run folders into a results table (Markdown) and learning curves (PNG).
+"""Aggregates run folders into results tables (Markdown, CSV) and learning curves (PNG).
 
-``python -m trainer.report RUNS_DIR [--out DIR]``: every subfolder with a ``metrics.csv``
-and ``config.json`` is one run; runs with the same (task, algo, method) are seeds of one
-row. The table gives the final evaluation success rate (mean ± std over seeds), the wall
-time, environment steps and updates; the figure shows success rate and accumulated steps
-over epochs (mean, with a min–max band when there are several seeds), like the paper's
-Fig. 4.
+``silp-train report RUNS_DIR [--out DIR]`` (also ``python -m trainer.report``): every
+subfolder with a ``metrics.csv`` and ``config.json`` is one run; runs with the same (task,
+algo, method) are seeds of one row. It writes:
+
+- ``table1.md``, ``table1.csv``: the paper's Table I. Rows are the paper's methods
+  (DDPG-baseline ... SAC-SILP, BC), per task: final evaluation success rate (mean ± std over
+  seeds, population std, and the number of seeds), training wall time, environment steps,
+  and the paper's numbers beside ours (:mod:`trainer.paper`). The CSV has one row per
+  (method, task).
+- ``table.md``: one line per (task, algo, method) with epochs and updates as well.
+- ``fig4_task{T}.png``: the paper's Fig. 4 for task T, success rate and accumulated
+  environment steps over epochs, mean with a ±std band over seeds, one line per method;
+  ``curves.png`` has every task, one row each.
 """
 
 from __future__ import annotations
@@ -13,20 +20,27 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import sys
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
+from trainer.paper import TABLE_I
+
+METHOD_LABEL = {"baseline": "baseline", "her": "HER", "silp": "SILP", "bc": "BC"}
+
 
 def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
+    """(task, algo, method) -> [(config, metrics rows)] for every run folder under ``root``."""
     groups: dict[tuple, list] = defaultdict(list)
     for m in sorted(root.rglob("metrics.csv")):
         cfg_path = m.parent / "config.json"
         if not cfg_path.exists():
             continue
         cfg = json.loads(cfg_path.read_text())
-        rows = [{k: float(v) if v not in ("", None) else float("nan") for k, v in r.items()} for r in csv.DictReader(m.open())]
+        with m.open(newline="") as f:
+            rows = [{k: float(v) if v not in ("", None) else float("nan") for k, v in r.items()} for r in csv.DictReader(f)]
         if rows:
             groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
     return groups
@@ -50,55 +64,163 @@ def table(groups) -> str:
     return "\n".join(lines)
 
 
-def figure(groups, path: Path) -> None:
+def row_label(algo: str, method: str) -> str:
+    """The paper's row name: ``SAC-SILP``, ``DDPG-baseline``...; BC (trained with sac) is ``BC``."""
+    if method == "bc" and algo == "sac":
+        return "BC"
+    return f"{algo.upper()}-{METHOD_LABEL.get(method, method)}"
+
+
+def _mean_std(x) -> tuple[float, float]:
+    a = np.asarray(x, dtype=float)
+    return float(a.mean()), float(a.std())
+
+
+def table1_rows(groups) -> list[dict]:
+    """One dict per (method, task) of Table I, ours and the paper's; tasks are those with runs."""
+    tasks = sorted({k[0] for k in groups})
+    labels = list(TABLE_I) + sorted({row_label(a, m) for _, a, m in groups} - set(TABLE_I))
+    by_label = {(row_label(a, m), t): runs for (t, a, m), runs in groups.items()}
+    out = []
+    for label in labels:
+        for task in tasks:
+            paper = TABLE_I.get(label, {}).get(task, (None, None))
+            row: dict = {"method": label, "task": task, "seeds": 0, "paper_success": paper[0], "paper_hours": paper[1]}
+            runs = by_label.get((label, task), [])
+            if runs:
+                last = [r[-1] for _, r in runs]
+                row["seeds"] = len(runs)
+                row["epochs"] = int(min(x["epoch"] for x in last))
+                row["success_mean"], row["success_std"] = _mean_std([100 * x["eval/success_rate"] for x in last])
+                row["wall_s_mean"], row["wall_s_std"] = _mean_std([x["wall_s"] for x in last])
+                row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
+                row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
+            out.append(row)
+    return out
+
+
+CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
+               "env_steps_mean", "env_steps_std", "updates_mean", "paper_success", "paper_hours"]
+
+
+def write_table1_csv(rows: list[dict], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, CSV_COLUMNS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items() if k in CSV_COLUMNS})
+
+
+def _budget(groups) -> str:
+    keys = ("epochs", "episodes_per_epoch", "updates_per_epoch", "eval_episodes")
+    seen = sorted({tuple(cfg.get(k) for k in keys) for runs in groups.values() for cfg, _ in runs}, key=str)
+    parts = [f"{e} epochs × {n} episodes, {u} updates/epoch, {v} evaluation episodes" for e, n, u, v in seen]
+    return ("Budget per run: " if len(parts) == 1 else "Budgets differ between runs: ") + "; ".join(parts)
+
+
+def _paper(x: float | None) -> str:
+    """A paper number as printed there: one decimal at least (79.0, 70.07, 13.0)."""
+    if x is None:
+        return "—"
+    return f"{x:.1f}" if round(x, 1) == x else f"{x:g}"
+
+
+def table1_markdown(rows: list[dict], groups) -> str:
+    tasks = sorted({r["task"] for r in rows})
+    head = ["method"]
+    for t in tasks:
+        head += [f"T{t} success, ours (%)", f"T{t} paper (%)", f"T{t} time, ours (min)", f"T{t} time, paper (h)", f"T{t} env steps"]
+    lines = ["| " + " | ".join(head) + " |", "|---" + "|---:" * (len(head) - 1) + "|"]
+    dash = "—"
+    for label in dict.fromkeys(r["method"] for r in rows):
+        cells = [label]
+        for t in tasks:
+            r = next(x for x in rows if x["method"] == label and x["task"] == t)
+            if r["seeds"]:
+                ours = f"{r['success_mean']:.1f} ± {r['success_std']:.1f} (n={r['seeds']})"
+                cells += [ours]
+            else:
+                cells += [dash]
+            cells += [_paper(r["paper_success"])]
+            cells += [f"{r['wall_s_mean'] / 60:.1f}" if r["seeds"] else dash]
+            cells += [_paper(r["paper_hours"])]
+            cells += [f"{r['env_steps_mean']:,.0f}" if r["seeds"] else dash]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Ours: final evaluation success rate, mean ± std (population) over n seeds; time: training wall time of a run "
+        "(evaluation excluded), mean over seeds; env steps: accumulated environment steps of a run, mean over seeds "
+        "(BC collects its demonstrations before training; they are not counted). "
+        "Paper: Table I of Luo et al., ICRA 2021 (hours on Gazebo). " + _budget(groups) + ".",
+    ]
+    return "\n".join(lines)
+
+
+def figure(groups, path: Path, tasks: list[int] | None = None) -> None:
+    """Fig. 4: per task, success rate and accumulated env steps over epochs, mean ± std over seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tasks = sorted({k[0] for k in groups})
+    tasks = tasks or sorted({k[0] for k in groups})
+    order = list(TABLE_I)
+    keyed = sorted(groups.items(), key=lambda kv: (order.index(row_label(kv[0][1], kv[0][2])) if row_label(kv[0][1], kv[0][2]) in order else 99, kv[0]))
+    colors = {label: f"C{i}" for i, label in enumerate(order)}
     fig, axes = plt.subplots(len(tasks), 2, figsize=(11, 3.6 * len(tasks)), squeeze=False)
     for row, task in enumerate(tasks):
         a, b = axes[row]
-        for (t, algo, method), runs in sorted(groups.items()):
+        for (t, algo, method), runs in keyed:
             if t != task:
                 continue
+            label = row_label(algo, method)
             n = min(len(r) for _, r in runs)
             ep = np.array([x["epoch"] for x in runs[0][1][:n]])
             sr = np.array([[100 * x["eval/success_rate"] for x in r[:n]] for _, r in runs])
             st = np.array([[x["env_steps"] for x in r[:n]] for _, r in runs])
-            label = f"{algo.upper()}-{method} ({len(runs)} seed{'s' if len(runs) > 1 else ''})"
-            line = a.plot(ep, sr.mean(0), label=label)[0]
-            b.plot(ep, st.mean(0), label=label, color=line.get_color())
-            if len(runs) > 1:
-                a.fill_between(ep, sr.min(0), sr.max(0), alpha=0.2, color=line.get_color())
-                b.fill_between(ep, st.min(0), st.max(0), alpha=0.2, color=line.get_color())
+            c = colors.get(label)
+            text = f"{label} ({len(runs)} seed{'s' if len(runs) > 1 else ''})"
+            line = a.plot(ep, sr.mean(0), label=text, color=c)[0]
+            a.fill_between(ep, np.clip(sr.mean(0) - sr.std(0), 0, 100), np.clip(sr.mean(0) + sr.std(0), 0, 100), alpha=0.2, color=line.get_color())
+            if st.any():  # BC takes no environment steps
+                b.plot(ep, st.mean(0), label=text, color=line.get_color())
+                b.fill_between(ep, st.mean(0) - st.std(0), st.mean(0) + st.std(0), alpha=0.2, color=line.get_color())
         a.set(title=f"Task {task}", xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100))
         b.set(title=f"Task {task}", xlabel="epoch", ylabel="accumulated environment steps")
         for ax in (a, b):
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("runs", type=Path)
-    p.add_argument("--out", type=Path, default=None)
-    a = p.parse_args()
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="silp-train report", description=__doc__.splitlines()[0])
+    p.add_argument("runs", type=Path, help="folder holding run folders (searched recursively)")
+    p.add_argument("--out", type=Path, default=None, help="where the tables and figures go (default: RUNS)")
+    a = p.parse_args(argv)
     out = a.out or a.runs
-    out.mkdir(parents=True, exist_ok=True)
     groups = load_runs(a.runs)
     if not groups:
-        raise SystemExit(f"no runs (metrics.csv + config.json) under {a.runs}")
-    md = table(groups)
-    (out / "table.md").write_text(md + "\n")
+        print(f"silp-train report: no runs (metrics.csv + config.json) under {a.runs}", file=sys.stderr)
+        return 1
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table(groups) + "\n")
+    rows = table1_rows(groups)
+    md = table1_markdown(rows, groups)
+    (out / "table1.md").write_text(md + "\n")
+    write_table1_csv(rows, out / "table1.csv")
     figure(groups, out / "curves.png")
+    written = ["table1.md", "table1.csv", "table.md", "curves.png"]
+    for t in sorted({k[0] for k in groups}):
+        figure(groups, out / f"fig4_task{t}.png", [t])
+        written.append(f"fig4_task{t}.png")
     print(md)
-    print(f"wrote {out / 'table.md'} and {out / 'curves.png'}")
+    print(f"wrote {', '.join(written)} in {out}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
