@@ -1,22 +1,32 @@
-"""Command-line entry points: ``silp-train`` and ``silp-eval``."""
+"""Command-line entry points: ``silp-train`` (one run, or the subcommands ``sweep``,
+``report`` and ``planning-time``) and ``silp-eval``."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-import torch
 import tyro
 
 from trainer.config import ConfigError, TrainConfig
 
+SUBCOMMANDS = {"sweep": "trainer.sweep", "report": "trainer.report", "planning-time": "trainer.planning_time"}
+"""``silp-train NAME ...`` runs ``main(argv)`` of these modules; anything else is one training run."""
+
 
 def train_main(argv: list[str] | None = None) -> int:
-    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``"""
-    cfg = tyro.cli(TrainConfig, args=argv, description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task.")
+    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``, or ``silp-train sweep|report|planning-time ...``."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in SUBCOMMANDS:
+        return importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:])
+    cfg = tyro.cli(
+        TrainConfig, args=argv,
+        description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task. "
+        "Subcommands: silp-train sweep|report|planning-time --help.",
+    )
     from trainer.checkpoint import CheckpointError
     from trainer.train import NanLossError, Trainer
 
@@ -53,6 +63,9 @@ class EvalConfig:
 
 def eval_main(argv: list[str] | None = None) -> int:
     cfg = tyro.cli(EvalConfig, args=argv)
+    import numpy as np
+    import torch
+
     from trainer.checkpoint import CheckpointError, load_actor
     from trainer.evaluate import Evaluator
 
