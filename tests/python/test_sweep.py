@@ -1,0 +1,250 @@
+"""The Table I pipeline through the real CLI: ``silp-train sweep`` (local and Ray backends,
+skip / resume / interrupt / failure), ``silp-train report`` on metrics with known numbers,
+and ``silp-train planning-time``."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import importlib.util
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch", reason="the sweep trains runs; it needs torch (scripts/setup.sh installs it)")
+
+from trainer.cli import train_main  # noqa: E402
+from trainer.sweep import base_config  # noqa: E402
+
+# Per-run budget: tiny, with a success radius large enough that untrained policies succeed
+# sometimes (BC collects demos from successful episodes only).
+TINY = [
+    "--epochs", "2", "--episodes-per-epoch", "2", "--updates-per-epoch", "2", "--eval-every", "1",
+    "--eval-episodes", "8", "--random-epochs", "1", "--hidden", "32", "32", "--max-steps", "20",
+    "--batch-size", "32", "--demo-batch", "8", "--success-radius", "0.6", "--bc-demos", "200",
+]
+GRID = ["--tasks", "2", "--algos", "sac,ddpg", "--methods", "baseline,bc", "--seeds", "1", "--jobs", "2"]
+NAMES = {"task2_sac_baseline_s0", "task2_ddpg_baseline_s0", "task2_sac_bc_s0"}
+TIMING = {"wall_s", "updates_per_s", "planner_s"}
+
+
+def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "trainer", *args], capture_output=True, text=True, env=env, timeout=300)
+
+
+def sweep(out: Path, *args: str) -> subprocess.CompletedProcess:
+    return cli("sweep", "--out", str(out), *args)
+
+
+def status(out: Path) -> dict:
+    return {r["name"]: r for r in json.loads((out / "sweep_status.json").read_text())["runs"]}
+
+
+def rows(run: Path) -> list[dict]:
+    with (run / "metrics.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("local")
+    p = sweep(out, *GRID, *TINY)
+    assert p.returncode == 0, p.stdout + p.stderr
+    (out / "first_stdout.txt").write_text(p.stdout)
+    return out
+
+
+def test_sweep_trains_every_run_and_bc_uses_the_other_actors(local_sweep):
+    st = status(local_sweep)
+    assert set(st) == NAMES
+    assert {r["state"] for r in st.values()} == {"finished"}
+    for name in NAMES:
+        d = local_sweep / name
+        assert [int(r["epoch"]) for r in rows(d)] == [1, 2]
+        assert (d / "actor.safetensors").stat().st_size > 0
+        assert Path(st[name]["log"]).is_file()
+    bc = json.loads((local_sweep / "task2_sac_bc_s0" / "config.json").read_text())
+    assert sorted(bc["bc_policies"]) == sorted(str(local_sweep / n / "actor.safetensors") for n in ("task2_sac_baseline_s0", "task2_ddpg_baseline_s0"))
+    assert int(rows(local_sweep / "task2_sac_bc_s0")[-1]["demos"]) == 200
+    # bc started only after both of its sources had ended
+    assert st["task2_sac_bc_s0"]["started"] >= max(st[n]["ended"] for n in NAMES - {"task2_sac_bc_s0"})
+    out = (local_sweep / "first_stdout.txt").read_text()
+    assert sum(line.startswith("[") and "finished" in line for line in out.splitlines()) == 3
+
+
+def test_second_sweep_trains_nothing(local_sweep):
+    before = {n: [(local_sweep / n / f).stat().st_mtime_ns for f in ("metrics.csv", "actor.safetensors", "checkpoint.pt")] for n in NAMES}
+    t0 = time.time()
+    p = sweep(local_sweep, *GRID, *TINY)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.count("skipped (already finished at epoch 2)") == 3 and "starting" not in p.stdout
+    assert {r["state"] for r in status(local_sweep).values()} == {"skipped"}
+    assert before == {n: [(local_sweep / n / f).stat().st_mtime_ns for f in ("metrics.csv", "actor.safetensors", "checkpoint.pt")] for n in NAMES}
+    assert time.time() - t0 < 30  # no torch import, no training
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed (pip install 'silp[ray]')")
+def test_ray_backend_finishes_the_same_runs(local_sweep, tmp_path):
+    # Ray runs in the sweep's own process (a subprocess here), so none of its warnings reach pytest.
+    p = sweep(tmp_path, *GRID, *TINY, "--backend", "ray")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "on ray local instance, 2 CPUs" in p.stdout
+    st = status(tmp_path)
+    assert set(st) == NAMES and {r["state"] for r in st.values()} == {"finished"}
+    for name in NAMES:  # same seeds, same runs: identical metrics but for timings
+        a, b = rows(local_sweep / name), rows(tmp_path / name)
+        assert [{k: v for k, v in r.items() if k not in TIMING} for r in a] == [{k: v for k, v in r.items() if k not in TIMING} for r in b]
+    bc = json.loads((tmp_path / "task2_sac_bc_s0" / "config.json").read_text())
+    assert len(bc["bc_policies"]) == 2 and all(x.startswith(str(tmp_path)) for x in bc["bc_policies"])
+
+
+def test_ray_backend_without_ray_says_how_to_install(tmp_path):
+    fake = tmp_path / "noray" / "ray"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError('No module named ray')\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(fake.parent), os.environ.get("PYTHONPATH", "")])}
+    p = cli("sweep", "--out", str(tmp_path / "o"), "--backend", "ray", "--tasks", "2", *TINY, env=env)
+    assert p.returncode == 2 and "silp[ray]" in p.stderr and "pip install ray" in p.stderr
+
+
+def test_cut_off_run_is_resumed_not_restarted(tmp_path):
+    one = ["--tasks", "2", "--algos", "ddpg", "--methods", "her", "--seeds", "1"]
+    assert sweep(tmp_path, *one, *TINY).returncode == 0
+    run = tmp_path / "task2_ddpg_her_s0"
+    first = rows(run)
+    p = sweep(tmp_path, *one, *TINY, "--epochs", "4")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "resuming task2_ddpg_her_s0" in p.stdout and "finished (resumed)" in p.stdout
+    assert status(tmp_path)["task2_ddpg_her_s0"]["action"] == "resume"
+    commands = [ln for ln in (tmp_path / "logs" / "task2_ddpg_her_s0.log").read_text().splitlines() if ln.startswith("# ") and "-m trainer" in ln]
+    assert len(commands) == 2 and "--resume" not in commands[0] and commands[1].endswith("--resume")
+    again = rows(run)
+    assert [int(r["epoch"]) for r in again] == [1, 2, 3, 4]
+    assert again[:2] == first  # the first two epochs (wall times included) come from the checkpoint
+
+
+def test_interrupted_sweep_continues_from_checkpoint(tmp_path):
+    budget = [*TINY, "--epochs", "12", "--updates-per-epoch", "100", "--checkpoint-every", "1", "--eval-every", "4"]
+    one = ["--tasks", "2", "--algos", "sac", "--methods", "baseline", "--seeds", "1"]
+    run = tmp_path / "task2_sac_baseline_s0"
+    proc = subprocess.Popen([sys.executable, "-m", "trainer", "sweep", "--out", str(tmp_path), *one, *budget], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (run / "checkpoint.pt").exists():
+        assert proc.poll() is None and time.time() < deadline, "the run ended or never checkpointed"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert status(tmp_path)["task2_sac_baseline_s0"]["state"] == "interrupted"
+    assert not (run / "actor.safetensors").exists()
+    p = sweep(tmp_path, *one, *budget)  # also shows the lock was released with the killed run
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "resuming task2_sac_baseline_s0" in p.stdout
+    assert [int(r["epoch"]) for r in rows(run)] == [4, 8, 12]
+
+
+def test_failed_run_is_reported_and_the_others_continue(tmp_path):
+    base = dataclasses.replace(base_config(TINY), out=tmp_path, progress=False)
+    # her: a corrupt checkpoint (the trainer fails); silp: another configuration (never touched)
+    for method, change in (("her", {}), ("silp", {"gamma": 0.9})):
+        cfg = dataclasses.replace(base, method=method, **change)
+        cfg.run_dir.mkdir(parents=True)
+        (cfg.run_dir / "config.json").write_text(cfg.to_json())
+    (tmp_path / "task2_sac_her_s0" / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    p = sweep(tmp_path, "--tasks", "2", "--algos", "sac", "--methods", "baseline,her,silp", "--seeds", "1", *TINY)
+    assert p.returncode == 1
+    st = status(tmp_path)
+    assert [st[n]["state"] for n in ("task2_sac_baseline_s0", "task2_sac_her_s0", "task2_sac_silp_s0")] == ["finished", "failed", "failed"]
+    assert "cannot read checkpoint" in st["task2_sac_her_s0"]["error"]
+    assert f"log: {tmp_path / 'logs' / 'task2_sac_her_s0.log'}" in p.stdout
+    assert "differs in: gamma" in st["task2_sac_silp_s0"]["error"]
+    assert json.loads((tmp_path / "task2_sac_silp_s0" / "config.json").read_text())["gamma"] == 0.9
+
+
+@pytest.mark.parametrize(("args", "valid"), [
+    (["--tasks", "1,4"], "valid: 1, 2, 3"),
+    (["--methods", "baseline,dagger"], "valid: baseline, her, silp, bc"),
+    (["--algos", "td3"], "valid: sac, ddpg"),
+    (["--backend", "dask"], "valid: local, ray"),
+    (["--seed", "3"], "--seeds"),
+])
+def test_bad_names_list_valid_ones(tmp_path, capsys, args, valid):
+    assert train_main(["sweep", "--out", str(tmp_path), *args]) == 2
+    assert valid in capsys.readouterr().err
+    assert not (tmp_path / "sweep_status.json").exists()
+
+
+def test_bad_name_through_the_cli(tmp_path):
+    p = sweep(tmp_path, "--methods", "dagger")
+    assert p.returncode == 2 and "unknown method 'dagger'; valid: baseline, her, silp, bc" in p.stderr
+
+
+def _hand_made_run(root: Path, task: int, algo: str, method: str, seed: int, final: dict) -> None:
+    d = root / f"task{task}_{algo}_{method}_s{seed}"
+    d.mkdir(parents=True)
+    cfg = {"task": task, "algo": algo, "method": method, "seed": seed, "epochs": 40, "episodes_per_epoch": 10, "updates_per_epoch": 64, "eval_episodes": 100}
+    (d / "config.json").write_text(json.dumps(cfg))
+    cols = ["epoch", "env_steps", "updates", "wall_s", "eval/success_rate"]
+    with (d / "metrics.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, cols)
+        w.writeheader()
+        w.writerow({"epoch": 20, "env_steps": final["env_steps"] // 2, "updates": 1280, "wall_s": final["wall_s"] / 2, "eval/success_rate": 0.1})
+        w.writerow({"epoch": 40, "updates": 2560, **final})
+
+
+def test_report_table1_from_known_metrics(tmp_path):
+    runs = tmp_path / "runs"
+    _hand_made_run(runs, 2, "sac", "silp", 0, {"eval/success_rate": 0.5, "wall_s": 60.0, "env_steps": 1000})
+    _hand_made_run(runs, 2, "sac", "silp", 1, {"eval/success_rate": 0.7, "wall_s": 180.0, "env_steps": 3000})
+    _hand_made_run(runs, 1, "ddpg", "her", 0, {"eval/success_rate": 0.25, "wall_s": 30.0, "env_steps": 500})
+    _hand_made_run(runs, 2, "sac", "bc", 0, {"eval/success_rate": 0.125, "wall_s": 6.0, "env_steps": 0})
+    p = cli("report", str(runs), "--out", str(tmp_path / "rep"))
+    assert p.returncode == 0, p.stderr
+    rep = tmp_path / "rep"
+    md = (rep / "table1.md").read_text()
+    lines = {ln.split(" | ")[0].lstrip("| "): ln for ln in md.splitlines() if ln.startswith("| ")}
+    # columns per task: ours, paper, time ours (min), time paper (h), env steps
+    assert "| SAC-SILP | — | 98.6 | — | 7.38 | — | 60.0 ± 10.0 (n=2) | 97.6 | 2.0 | 8.43 | 2,000 |" in md
+    assert "| DDPG-HER | 25.0 ± 0.0 (n=1) | 88.6 | 0.5 | 13.0 | 500 | — | 79.4 | — | 14.95 | — |" in md
+    assert lines["BC"].startswith("| BC | — | 87.5 | — | — | — | 12.5 ± 0.0 (n=1) | 72.5 |")
+    assert list(lines)[1:8] == ["DDPG-baseline", "DDPG-HER", "DDPG-SILP", "SAC-baseline", "SAC-HER", "SAC-SILP", "BC"]
+    assert "Budget per run: 40 epochs × 10 episodes, 64 updates/epoch, 100 evaluation episodes" in md
+    with (rep / "table1.csv").open(newline="") as f:
+        table = {(r["method"], int(r["task"])): r for r in csv.DictReader(f)}
+    silp = table[("SAC-SILP", 2)]
+    assert (int(silp["seeds"]), float(silp["success_mean"]), float(silp["success_std"])) == (2, 60.0, 10.0)
+    assert (float(silp["wall_s_mean"]), float(silp["env_steps_mean"]), float(silp["paper_success"])) == (120.0, 2000.0, 97.6)
+    assert table[("SAC-baseline", 1)]["seeds"] == "0" and table[("SAC-baseline", 1)]["paper_success"] == "97.6"
+    for png in ("fig4_task1.png", "fig4_task2.png", "curves.png"):
+        assert (rep / png).stat().st_size > 1000, png
+    assert (rep / "table.md").read_text().count("\n") == 2 + 3
+
+
+def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
+    from trainer.checkpoint import load_actor
+    from trainer.evaluate import Evaluator
+
+    actor = local_sweep / "task2_sac_baseline_s0" / "actor.safetensors"
+    p = cli("planning-time", "--actor", str(actor), "--episodes", "8", "--task", "2", "--max-steps", "20", "--success-radius", "0.6",
+            "--out", str(tmp_path / "pt.json"))
+    assert p.returncode == 0, p.stderr
+    res = json.loads((tmp_path / "pt.json").read_text())
+    assert res["episodes"] == 8 and res["prm"]["samples"] == 100
+    assert res["prm"]["s_per_episode_mean"] > 0 and res["policy"]["s_per_episode_mean"] > 0
+    assert 0 <= res["prm"]["success_rate"] <= res["prm"]["found_rate"] <= 1
+    assert sum(res["prm"]["outcomes"].values()) == 8
+    # the policy's success equals the trainer's evaluator on the same 8 seeded episodes
+    import torch
+
+    net = load_actor(actor)
+    with torch.no_grad():
+        ev = Evaluator(2, 8, 12345, 20, 0.6)(lambda o: net(torch.as_tensor(o, dtype=torch.float32)).numpy().astype("float64"))
+    assert res["policy"]["success_rate"] == ev["eval/success_rate"]
+    md = (tmp_path / "pt.md").read_text()
+    assert "| pure PRM, 100 samples |" in md and "| 18.988 |" in md and "learned policy" in md
