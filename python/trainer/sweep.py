@@ -344,7 +344,7 @@ def main(argv: list[str]) -> int:
         if args.backend == "ray":
             backend = RayBackend(args.ray_address, args.jobs)
         else:
-            jobs = args.jobs or len(os.sched_getaffinity(0))
+            jobs = args.jobs or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
             backend = LocalBackend(jobs, pass_fds=(fd,))
     except BackendError as e:
         print(f"silp-train sweep: {e}", file=sys.stderr)
