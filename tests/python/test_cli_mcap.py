@@ -207,7 +207,7 @@ def test_unknown_task_lists_the_valid_tasks(binary: Path, tmp_path: Path) -> Non
 def test_unknown_policy_lists_the_valid_policies(binary: Path, tmp_path: Path) -> None:
     proc = run(binary, "rollout", "--task", "1", "--policy", "greedy", "--out", str(tmp_path / "x.mcap"))
     assert proc.returncode != 0
-    assert "possible values: random, prm" in proc.stderr, proc.stderr
+    assert "valid: random, prm, or a path to an actor .safetensors file" in proc.stderr, proc.stderr
 
 
 def test_unwritable_output_fails_naming_the_path(binary: Path) -> None:
