@@ -13,19 +13,24 @@ import tyro
 
 from trainer.config import ConfigError, TrainConfig
 
-SUBCOMMANDS = {"sweep": "trainer.sweep", "report": "trainer.report", "planning-time": "trainer.planning_time"}
+SUBCOMMANDS = {
+    "sweep": "trainer.sweep",
+    "report": "trainer.report",
+    "planning-time": "trainer.planning_time",
+    "dynamic": "trainer.dynamic",
+}
 """``silp-train NAME ...`` runs ``main(argv)`` of these modules; anything else is one training run."""
 
 
 def train_main(argv: list[str] | None = None) -> int:
-    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``, or ``silp-train sweep|report|planning-time ...``."""
+    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``, or ``silp-train sweep|report|planning-time|dynamic ...``."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS:
         return importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:])
     cfg = tyro.cli(
         TrainConfig, args=argv,
         description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task. "
-        "Subcommands: silp-train sweep|report|planning-time --help.",
+        "Subcommands: silp-train sweep|report|planning-time|dynamic --help.",
     )
     from trainer.checkpoint import CheckpointError
     from trainer.train import NanLossError, Trainer

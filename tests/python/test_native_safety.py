@@ -120,3 +120,43 @@ def test_cli_runs_an_exported_actor_under_a_moving_scene(binary: Path, tmp_path:
     assert bad.returncode != 0 and "random, prm, or a path" in bad.stderr
     missing = run(binary, "rollout", "--task", "2", "--policy", str(tmp_path / "none.safetensors"), "--out", str(tmp_path / "y.mcap"))
     assert missing.returncode != 0 and "cannot read policy" in missing.stderr
+
+
+def test_dynamic_command_cells_match_the_evaluator(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    actor_path = tmp_path / "run" / "actor.safetensors"
+    actor_path.parent.mkdir()
+    actor = make_actor(actor_path, (64, 64), "ddpg", seed=3)
+    out = tmp_path / "dyn"
+    proc = subprocess.run(
+        [sys.executable, "-m", "trainer", "dynamic", "--actors", str(actor_path), "--episodes", "12",
+         "--scenarios", "static,obstacle-jump", "--mcap-episodes", "2", "--out", str(out)],
+        capture_output=True, text=True, timeout=300, check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads((out / "dynamic.json").read_text())
+    assert {(r["policy"], r["scenario"], r["safety_filter"]) for r in rows} == {
+        ("run", s, f) for s in ("static", "obstacle-jump") for f in (False, True)
+    }
+    from trainer.evaluate import Evaluator
+
+    def pol(obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
+
+    ref = Evaluator(2, 12, 12345, 100, 0.05)(pol)
+    static_off = next(r for r in rows if r["scenario"] == "static" and not r["safety_filter"])
+    assert static_off["success_rate"] == ref["eval/success_rate"]
+    assert static_off["collisions_per_1000"] == pytest.approx(1000 * ref["eval/collisions_per_episode"])
+    assert "| static |" in (out / "dynamic.md").read_text()
+    assert (out / "trajectories.png").stat().st_size > 10_000
+    from mcap.reader import make_reader
+
+    with (out / "obstacle-jump.mcap").open("rb") as f:
+        episodes = [m for _s, c, m in make_reader(f).iter_messages() if c.topic == "/episode"]
+    assert len(episodes) == 2
+    bad = subprocess.run([sys.executable, "-m", "trainer", "dynamic", "--actors", str(actor_path), "--scenarios", "teleport"],
+                         capture_output=True, text=True, timeout=120, check=False)
+    assert bad.returncode == 2 and "obstacle-drift" in bad.stderr

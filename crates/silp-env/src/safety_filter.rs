@@ -15,10 +15,13 @@
 //! Constraints that no `u` in the bounds can violate (`h ≤ −‖g‖₁`) are dropped; if the
 //! policy's action already satisfies the rest it is returned unchanged and no QP is
 //! solved. **Fallback**: when the QP is infeasible (e.g. the state is already closer
-//! than the margin and one step cannot restore it), the filter solves the relaxed QP
+//! than the margin and one step cannot restore it), or clarabel cannot finish it (max
+//! iterations, insufficient progress, numerical error: seen near infeasibility), the
+//! filter solves the relaxed QP
 //! `minimise ½‖u − a‖² + ½ρ‖σ‖²` s.t. `G u + σ ≥ h, σ ≥ 0` (always feasible), returns
 //! its action, and reports [`FilterOutcome::Relaxed`] with the largest violation.
-//! Solver failures are errors, never silent zero actions.
+//! A failure of the relaxed QP is an error ([`EnvError::SafetyFilter`]), never a
+//! silent zero action.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -49,7 +52,7 @@ impl Default for SafetyFilterConfig {
             margin: 0.02,
             workspace_margin: 0.01,
             activation: 0.2,
-            slack_weight: 1e4,
+            slack_weight: 1e6,
         }
     }
 }
@@ -367,7 +370,14 @@ fn solve_qp(
             }
             Ok(Some(u.map(|v| v.clamp(-1.0, 1.0))))
         }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+        // without slacks, an infeasible QP -- or one the solver cannot finish, which near
+        // infeasibility does (tiny gradients of shapes by the shoulder) -- goes to the
+        // always-feasible relaxed QP
+        SolverStatus::PrimalInfeasible
+        | SolverStatus::AlmostPrimalInfeasible
+        | SolverStatus::MaxIterations
+        | SolverStatus::InsufficientProgress
+        | SolverStatus::NumericalError
             if slack.is_none() =>
         {
             Ok(None)
