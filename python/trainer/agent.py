@@ -21,6 +21,7 @@ from torch import nn
 
 from trainer.config import TrainConfig
 from trainer.networks import Actor, Critic
+from trainer.normalizer import Normalizer
 from trainer.replay import ACT, OBS, Batch
 
 
@@ -63,11 +64,12 @@ class Agent:
         self.log_alpha = torch.zeros(1, device=device, requires_grad=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
         self.target_entropy = -float(ACT)
+        self.norm = Normalizer(OBS, cfg.obs_norm, device)
 
     # ---- acting -------------------------------------------------------------------------
     @torch.no_grad()
     def act(self, obs: np.ndarray, explore: bool, rng: np.random.Generator) -> np.ndarray:
-        o = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+        o = self.norm(torch.as_tensor(obs, dtype=torch.float32, device=self.device))
         if not explore:
             return self.actor(o).cpu().numpy().astype(np.float64)
         if self.sac:
@@ -87,6 +89,7 @@ class Agent:
     def update(self, batch: Batch, n_demo: int = 0) -> dict[str, float]:
         """One gradient step on ``batch``; its last ``n_demo`` rows are demonstrations."""
         b = to_tensors(batch, self.device)
+        b = b._replace(obs=self.norm(b.obs), next_obs=self.norm(b.next_obs))
         cfg = self.cfg
         alpha = self.log_alpha.exp().detach()
         with torch.no_grad():
@@ -143,7 +146,7 @@ class Agent:
     def bc_update(self, demo: Batch) -> dict[str, float]:
         """Pure behaviour cloning (method bc): mean squared error to the demo actions."""
         b = to_tensors(demo, self.device)
-        loss = ((self.actor(b.obs) - b.act) ** 2).sum(-1).mean()
+        loss = ((self.actor(self.norm(b.obs)) - b.act) ** 2).sum(-1).mean()
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         self.actor_opt.step()
@@ -159,10 +162,19 @@ class Agent:
             "critic_opt": self.critic_opt.state_dict(),
             "log_alpha": self.log_alpha.detach().clone(),
             "alpha_opt": self.alpha_opt.state_dict(),
+            "obs_norm": {k: torch.as_tensor(v) for k, v in self.norm.state_dict().items()},
         }
         if self.actor_target is not None:
             d["actor_target"] = self.actor_target.state_dict()
         return d
+
+    def export_actor(self) -> nn.Module:
+        """A copy of the actor that takes raw states: the normaliser folded into its first layer."""
+        actor = copy.deepcopy(self.actor).cpu()
+        first = actor.body[0]
+        assert isinstance(first, nn.Linear)
+        self.norm.fold_into(first)
+        return actor
 
     def load_state_dict(self, d: dict) -> None:
         self.actor.load_state_dict(d["actor"])
@@ -173,5 +185,6 @@ class Agent:
         with torch.no_grad():
             self.log_alpha.copy_(d["log_alpha"])
         self.alpha_opt.load_state_dict(d["alpha_opt"])
+        self.norm.load_state_dict({k: v.numpy() for k, v in d["obs_norm"].items()})
         if self.actor_target is not None:
             self.actor_target.load_state_dict(d["actor_target"])

@@ -57,6 +57,9 @@ class TrainConfig:
     """Critic learning rate (IJCNN 2020)."""
     alpha_lr: float = 1e-3
     """SAC entropy-temperature learning rate (auto-tuned, target entropy -3)."""
+    obs_norm: bool = False
+    """Normalise observations by their running mean/std (HER baselines' normaliser, std floor
+    0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
     hidden: tuple[int, ...] = (512, 256, 64)
     """Hidden layer sizes of actor and critics (IJCNN 2020)."""
     random_epochs: int = 50

@@ -109,6 +109,7 @@ class Trainer:
         e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), pol)
         for i in range(len(e.length)):
             self.buffer.add_episode(*e.episode(i))
+        self.agent.norm.update(np.concatenate([e.visited_states(i) for i in range(len(e.length))]))
         self.env_steps += int(e.length.sum())
         if cfg.method == "silp":
             assert self.demos is not None
@@ -214,7 +215,7 @@ class Trainer:
         if self.rows:
             plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")
         meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "epoch": self.epoch}
-        ckpt_io.export_actor(self.agent.actor, self.dir / "actor.safetensors", meta)
+        ckpt_io.export_actor(self.agent.export_actor(), self.dir / "actor.safetensors", meta)
         if cfg.mcap_episodes > 0:
             silp.record_mcap(
                 str(self.dir / "policy.mcap"), self.policy(explore=False), task=cfg.task,

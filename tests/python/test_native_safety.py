@@ -160,3 +160,22 @@ def test_dynamic_command_cells_match_the_evaluator(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "-m", "trainer", "dynamic", "--actors", str(actor_path), "--scenarios", "teleport"],
                          capture_output=True, text=True, timeout=120, check=False)
     assert bad.returncode == 2 and "obstacle-drift" in bad.stderr
+
+
+def test_exported_actor_folds_the_observation_normaliser(tmp_path: Path) -> None:
+    from trainer.agent import Agent
+    from trainer.config import TrainConfig
+
+    agent = Agent(TrainConfig(hidden=(32, 32), obs_norm=True), torch.device("cpu"))
+    rng = np.random.default_rng(0)
+    agent.norm.update(rng.normal(0.3, 0.2, (500, 15)) * np.arange(1, 16))
+    assert agent.norm.std_np.min() > 0.01
+    states = rng.normal(0.3, 0.5, (200, 15)) * np.arange(1, 16)
+    want = agent.act(states, explore=False, rng=rng)
+    exported = agent.export_actor()
+    export_path = tmp_path / "actor.safetensors"
+    export_actor(exported, export_path, {"algo": "sac", "hidden": [32, 32]})
+    with torch.no_grad():
+        folded = exported(torch.as_tensor(states, dtype=torch.float32)).numpy()
+    np.testing.assert_allclose(folded, want, atol=1e-5)
+    np.testing.assert_allclose(silp.NativePolicy(export_path).act(states), want, atol=1e-5)
