@@ -64,6 +64,12 @@ class EvalConfig:
     """Goal tolerance (m)."""
     mcap: Path | None = None
     """Also write the first 10 evaluation episodes to this MCAP file."""
+    scenario: str = "static"
+    """Dynamic scenario: static, obstacle-jump, goal-jump, jump, obstacle-drift, goal-drift."""
+    safety_filter: bool = False
+    """Pass every action through the QP safety filter."""
+    safety_margin: float = 0.02
+    """Safety filter clearance (m)."""
 
 
 def eval_main(argv: list[str] | None = None) -> int:
@@ -84,12 +90,18 @@ def eval_main(argv: list[str] | None = None) -> int:
         with torch.no_grad():
             return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
 
-    res = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius)(pol)
+    import silp
+
+    scene = {"scenario": cfg.scenario, "safety_filter": cfg.safety_filter, "safety_margin": cfg.safety_margin}
+    try:
+        ev = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius, **scene)
+    except silp.SilpError as e:
+        print(f"silp-eval: {e}", file=sys.stderr)
+        return 2
+    res = ev(pol)
     print(json.dumps(res))
     if cfg.mcap is not None:
-        import silp
-
-        silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=min(10, cfg.episodes), seed=cfg.seed, max_steps=cfg.max_steps)
+        silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=min(10, cfg.episodes), seed=cfg.seed, max_steps=cfg.max_steps, **scene)
         print(f"wrote {cfg.mcap}")
     return 0
 

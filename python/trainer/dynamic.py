@@ -47,7 +47,7 @@ def evaluate(policy, task: int, scenario: str, safety: bool, episodes: int, seed
         "scenario": scenario, "safety_filter": safety, "episodes": episodes,
         "success_rate": float(e.success.mean()), "collision_rate": float((coll > 0).mean()),
         "collisions_per_1000": float(1000.0 * coll.sum() / episodes), "episode_length": float(e.length.mean()),
-        "filter_projected": f["projected"], "filter_relaxed": f["relaxed"], "wall_s": wall,
+        "filter_projected": f["projected"], "filter_relaxed": f["relaxed"], "filter_backtracked": f["backtracked"], "wall_s": wall,
     }, e
 
 

@@ -12,8 +12,9 @@ class Evaluator:
     """Runs the deterministic policy on ``episodes`` fixed episodes of ``task``: the same
     start/goal/obstacle draws for every method and every evaluation (seed ``seed``)."""
 
-    def __init__(self, task: int, episodes: int, seed: int, max_steps: int, success_radius: float) -> None:
-        self.venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, max_steps=max_steps, success_radius=success_radius)
+    def __init__(self, task: int, episodes: int, seed: int, max_steps: int, success_radius: float, **env_kwargs) -> None:
+        """``env_kwargs`` go to ``silp.VecEnv`` (e.g. ``scenario``, ``safety_filter``)."""
+        self.venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, max_steps=max_steps, success_radius=success_radius, **env_kwargs)
         self.seed = seed
 
     def __call__(self, policy: Policy) -> dict[str, float]:

@@ -179,3 +179,21 @@ def test_exported_actor_folds_the_observation_normaliser(tmp_path: Path) -> None
         folded = exported(torch.as_tensor(states, dtype=torch.float32)).numpy()
     np.testing.assert_allclose(folded, want, atol=1e-5)
     np.testing.assert_allclose(silp.NativePolicy(export_path).act(states), want, atol=1e-5)
+
+
+def test_silp_eval_switches_scenario_and_filter(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    actor = tmp_path / "actor.safetensors"
+    make_actor(actor, (64, 64), "sac", seed=5)
+
+    def ev(*extra: str) -> dict:
+        p = subprocess.run([sys.executable, "-c", "from trainer.cli import eval_main; import sys; sys.exit(eval_main(sys.argv[1:]))",
+                            "--policy", str(actor), "--episodes", "30", *extra], capture_output=True, text=True, timeout=300, check=False)
+        assert p.returncode == 0, p.stderr
+        return json.loads(p.stdout.strip().splitlines()[0])
+
+    off, on = ev("--scenario", "obstacle-drift"), ev("--scenario", "obstacle-drift", "--safety-filter")
+    assert off["eval/collisions_per_episode"] > 0.5
+    assert on["eval/collisions_per_episode"] <= 0.1 * off["eval/collisions_per_episode"]

@@ -22,8 +22,12 @@ fn actor_bytes(hidden: &[usize]) -> Vec<u8> {
     let mut prev = 15;
     let mut layer = |name: String, o: usize, i: usize, t: &mut Vec<_>| {
         let s = 1.0 / (i as f32).sqrt();
-        let w: Vec<u8> = (0..o * i).flat_map(|_| rng.random_range(-s..s).to_le_bytes()).collect();
-        let b: Vec<u8> = (0..o).flat_map(|_| rng.random_range(-s..s).to_le_bytes()).collect();
+        let w: Vec<u8> = (0..o * i)
+            .flat_map(|_| rng.random_range(-s..s).to_le_bytes())
+            .collect();
+        let b: Vec<u8> = (0..o)
+            .flat_map(|_| rng.random_range(-s..s).to_le_bytes())
+            .collect();
         t.push((format!("{name}.weight"), vec![o, i], w));
         t.push((format!("{name}.bias"), vec![o], b));
     };
@@ -35,11 +39,19 @@ fn actor_bytes(hidden: &[usize]) -> Vec<u8> {
     layer("log_std".into(), 3, prev, &mut t);
     let views: Vec<(String, TensorView<'_>)> = t
         .iter()
-        .map(|(n, s, b)| (n.clone(), TensorView::new(Dtype::F32, s.clone(), b).unwrap_or_else(|e| panic!("{e}"))))
+        .map(|(n, s, b)| {
+            (
+                n.clone(),
+                TensorView::new(Dtype::F32, s.clone(), b).unwrap_or_else(|e| panic!("{e}")),
+            )
+        })
         .collect();
     let meta = HashMap::from([
         ("algo".to_string(), "\"sac\"".to_string()),
-        ("hidden".to_string(), serde_json::to_string(hidden).unwrap_or_default()),
+        (
+            "hidden".to_string(),
+            serde_json::to_string(hidden).unwrap_or_default(),
+        ),
     ]);
     serialize(views, Some(meta)).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -53,7 +65,10 @@ fn visited(n: usize) -> (ReachEnv, Vec<([f64; 3], Aabb, [f64; 15])>) {
     while out.len() < n {
         let a: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
         let info = env.step(&a).unwrap_or_else(|e| panic!("{e}"));
-        let ob = env.scene().map(|s| s.obstacle).unwrap_or_else(|| panic!("no scene"));
+        let ob = env
+            .scene()
+            .map(|s| s.obstacle)
+            .unwrap_or_else(|| panic!("no scene"));
         out.push((env.joints(), ob, env.observation()));
         if info.terminated || info.truncated {
             env.reset(None).unwrap_or_else(|e| panic!("{e}"));
@@ -65,11 +80,21 @@ fn visited(n: usize) -> (ReachEnv, Vec<([f64; 3], Aabb, [f64; 15])>) {
 fn bench(c: &mut Criterion) {
     let (env, states) = visited(4096);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let actions: Vec<[f64; 3]> = (0..states.len()).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0))).collect();
+    let actions: Vec<[f64; 3]> = (0..states.len())
+        .map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0)))
+        .collect();
 
     for hidden in [vec![512, 256, 64], vec![256, 256]] {
-        let mut p = NativePolicy::from_bytes(&actor_bytes(&hidden), "bench").unwrap_or_else(|e| panic!("{e}"));
-        let name = format!("policy_act_{}", hidden.iter().map(usize::to_string).collect::<Vec<_>>().join("x"));
+        let mut p = NativePolicy::from_bytes(&actor_bytes(&hidden), "bench")
+            .unwrap_or_else(|e| panic!("{e}"));
+        let name = format!(
+            "policy_act_{}",
+            hidden
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join("x")
+        );
         let mut k = 0usize;
         c.bench_function(&name, |b| {
             b.iter(|| {
@@ -84,33 +109,54 @@ fn bench(c: &mut Criterion) {
     // split the visited states by what the filter does with the random action
     let (mut free, mut qp) = (Vec::new(), Vec::new());
     for (s, a) in states.iter().zip(&actions) {
-        let f = filter.filter(arm, &s.0, a, &s.1, &WORKSPACE).unwrap_or_else(|e| panic!("{e}"));
+        let f = filter
+            .filter(arm, &s.0, a, &s.1, &WORKSPACE)
+            .unwrap_or_else(|e| panic!("{e}"));
         match f.outcome {
             FilterOutcome::Unchanged => free.push((s.0, s.1, *a)),
             _ => qp.push((s.0, s.1, *a)),
         }
     }
-    eprintln!("filter cases: {} unchanged, {} QP ({} states)", free.len(), qp.len(), states.len());
-    for (name, set) in [("safety_filter_unchanged", &free), ("safety_filter_qp", &qp)] {
+    eprintln!(
+        "filter cases: {} unchanged, {} QP ({} states)",
+        free.len(),
+        qp.len(),
+        states.len()
+    );
+    for (name, set) in [
+        ("safety_filter_unchanged", &free),
+        ("safety_filter_qp", &qp),
+    ] {
         let mut k = 0usize;
         c.bench_function(name, |b| {
             b.iter(|| {
                 k = (k + 1) % set.len();
                 let (j, ob, a) = &set[k];
-                black_box(filter.filter(arm, j, a, ob, &WORKSPACE).map(|f| f.action).unwrap_or_default())
+                black_box(
+                    filter
+                        .filter(arm, j, a, ob, &WORKSPACE)
+                        .map(|f| f.action)
+                        .unwrap_or_default(),
+                )
             })
         });
     }
 
     // one control cycle: observation -> native action (paper net) -> filter
-    let mut p = NativePolicy::from_bytes(&actor_bytes(&[512, 256, 64]), "bench").unwrap_or_else(|e| panic!("{e}"));
+    let mut p = NativePolicy::from_bytes(&actor_bytes(&[512, 256, 64]), "bench")
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut k = 0usize;
     c.bench_function("control_cycle_512x256x64", |b| {
         b.iter(|| {
             k = (k + 1) % states.len();
             let (j, ob, obs) = &states[k];
             let a = p.act_unchecked(obs);
-            black_box(filter.filter(arm, j, &a, ob, &WORKSPACE).map(|f| f.action).unwrap_or_default())
+            black_box(
+                filter
+                    .filter(arm, j, &a, ob, &WORKSPACE)
+                    .map(|f| f.action)
+                    .unwrap_or_default(),
+            )
         })
     });
 }

@@ -149,6 +149,8 @@ pub struct FilterStats {
     pub projected: u64,
     /// Steps where the QP was infeasible and the relaxed fallback was used.
     pub relaxed: u64,
+    /// Steps where the exact check scaled the QP's action back.
+    pub backtracked: u64,
 }
 
 /// A single reaching environment with its own seeded random stream.
@@ -378,6 +380,7 @@ impl ReachEnv {
             match f.outcome {
                 FilterOutcome::Projected => self.filter_stats.projected += 1,
                 FilterOutcome::Relaxed { .. } => self.filter_stats.relaxed += 1,
+                FilterOutcome::Backtracked { .. } => self.filter_stats.backtracked += 1,
                 FilterOutcome::Unchanged => {}
             }
         }

@@ -20,6 +20,10 @@
 //! filter solves the relaxed QP
 //! `minimise ½‖u − a‖² + ½ρ‖σ‖²` s.t. `G u + σ ≥ h, σ ≥ 0` (always feasible), returns
 //! its action, and reports [`FilterOutcome::Relaxed`] with the largest violation.
+//! Last, the chosen step is checked with the exact model (the env's collision and
+//! workspace test): the linearisation misses curvature (up to ~1 cm per full-speed step),
+//! so a step that would still collide is scaled back by 1/2, 1/4, 1/8 or to 0 (stay) and
+//! reported as [`FilterOutcome::Backtracked`].
 //! A failure of the relaxed QP is an error ([`EnvError::SafetyFilter`]), never a
 //! silent zero action.
 
@@ -152,6 +156,12 @@ pub enum FilterOutcome {
         /// Largest linearised constraint violation.
         violation: f64,
     },
+    /// The QP's action would still have collided in the exact model; it was multiplied by
+    /// `scale` (1/2, 1/4, 1/8, or 0: stay) to the first step that does not.
+    Backtracked {
+        /// Factor applied to the QP's action.
+        scale: f64,
+    },
 }
 
 /// The filter's answer.
@@ -238,8 +248,48 @@ impl SafetyFilter {
         out
     }
 
-    /// Filters `action` (entries in `[−1, 1]`, finite) at `joints`.
+    /// Filters `action` (entries in `[−1, 1]`, finite) at `joints`: the QP on the
+    /// linearised model, then a check of the resulting step with the exact model (the
+    /// env's own collision and workspace test); if that step would still collide (the
+    /// linearisation misses curvature, up to ~1 cm per step at full speed), the action is
+    /// scaled back by 1/2, 1/4, 1/8, then 0 (stay, always valid where the env keeps the
+    /// arm) and reported as [`FilterOutcome::Backtracked`].
     pub fn filter(
+        &self,
+        arm: &ArmCollision,
+        joints: &[f64; 3],
+        action: &[f64; 3],
+        obstacle: &Aabb,
+        workspace: &Aabb,
+    ) -> Result<Filtered> {
+        let f = self.filter_linearised(arm, joints, action, obstacle, workspace)?;
+        let valid = |u: &[f64; 3]| {
+            let next = arm.robot().step_joints(joints, u);
+            workspace.contains(&arm.robot().tcp_position(&next))
+                && !arm.check(&next, obstacle).is_collision()
+        };
+        if valid(&f.action) {
+            return Ok(f);
+        }
+        for scale in [0.5, 0.25, 0.125] {
+            let u = f.action.map(|v| v * scale);
+            if valid(&u) {
+                return Ok(Filtered {
+                    action: u,
+                    outcome: FilterOutcome::Backtracked { scale },
+                    ..f
+                });
+            }
+        }
+        Ok(Filtered {
+            action: [0.0; 3],
+            outcome: FilterOutcome::Backtracked { scale: 0.0 },
+            ..f
+        })
+    }
+
+    /// The QP (or its relaxation) on the linearised model, without the final check.
+    fn filter_linearised(
         &self,
         arm: &ArmCollision,
         joints: &[f64; 3],

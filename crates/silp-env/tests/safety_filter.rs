@@ -86,12 +86,18 @@ fn filtered_actions_keep_the_margin_and_are_nearest() {
     let (arm, states) = visited_states(4000, 3);
     let filter = SafetyFilter::default();
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let (mut projected, mut relaxed, mut unchanged) = (0, 0, 0);
+    let (mut projected, mut relaxed, mut unchanged, mut backtracked) = (0, 0, 0, 0);
     for (j, ob) in &states {
         let a = random_action(&mut rng);
         let f = filter.filter(&arm, j, &a, ob, &WORKSPACE).unwrap();
         let cons = filter.constraints(&arm, j, ob, &WORKSPACE);
         assert!(f.action.iter().all(|v| v.abs() <= 1.0));
+        // whatever the outcome, the executed step is valid in the exact model
+        let next = arm.robot().step_joints(j, &f.action);
+        assert!(
+            WORKSPACE.contains(&arm.robot().tcp_position(&next))
+                && !arm.check(&next, ob).is_collision()
+        );
         match f.outcome {
             FilterOutcome::Unchanged => {
                 unchanged += 1;
@@ -115,6 +121,10 @@ fn filtered_actions_keep_the_margin_and_are_nearest() {
                         );
                     }
                 }
+            }
+            FilterOutcome::Backtracked { scale } => {
+                backtracked += 1;
+                assert!([0.0, 0.125, 0.25, 0.5].contains(&scale));
             }
             FilterOutcome::Relaxed { violation } => {
                 relaxed += 1;

@@ -118,6 +118,7 @@ pub fn filter_dict<'py>(py: Python<'py>, f: &FilterStats) -> PyResult<Bound<'py,
     d.set_item("steps", f.steps)?;
     d.set_item("projected", f.projected)?;
     d.set_item("relaxed", f.relaxed)?;
+    d.set_item("backtracked", f.backtracked)?;
     Ok(d)
 }
 
@@ -281,7 +282,7 @@ impl Env {
             || self.inner.arm().check(&j, &sc.obstacle).is_collision())
     }
 
-    /// Safety filter counts since construction: dict(steps, projected, relaxed).
+    /// Safety filter counts since construction: dict(steps, projected, relaxed, backtracked).
     fn filter_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         filter_dict(py, &self.inner.filter_stats())
     }

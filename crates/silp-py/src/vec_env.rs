@@ -141,7 +141,7 @@ impl VecEnv {
         })
     }
 
-    /// Safety filter counts summed over the envs: dict(steps, projected, relaxed).
+    /// Safety filter counts summed over the envs: dict(steps, projected, relaxed, backtracked).
     fn filter_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let mut t = silp_env::FilterStats::default();
         for e in self.inner.envs() {
@@ -149,6 +149,7 @@ impl VecEnv {
             t.steps += f.steps;
             t.projected += f.projected;
             t.relaxed += f.relaxed;
+            t.backtracked += f.backtracked;
         }
         filter_dict(py, &t)
     }

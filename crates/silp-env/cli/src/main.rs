@@ -285,7 +285,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     let bar = progress(args.episodes, "rollout")?;
     bar.set_message("episodes");
     let mut tally = PrmTally::default();
-    let (mut projected, mut relaxed) = (0u64, 0u64);
+    let (mut projected, mut relaxed, mut backtracked) = (0u64, 0u64, 0u64);
     for episode in 0..args.episodes {
         env.reset(None)?;
         log.begin_episode(&env)?;
@@ -303,6 +303,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
             match info.filter.map(|f| f.outcome) {
                 Some(FilterOutcome::Projected) => projected += 1,
                 Some(FilterOutcome::Relaxed { .. }) => relaxed += 1,
+                Some(FilterOutcome::Backtracked { .. }) => backtracked += 1,
                 _ => {}
             }
             log.log_step(&env, &a, &info)?;
@@ -325,7 +326,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     );
     if args.safety_filter {
         println!(
-            "safety filter (margin {} m): {projected} actions projected, {relaxed} relaxed (infeasible QP fallback)",
+            "safety filter (margin {} m): {projected} actions projected, {relaxed} relaxed (infeasible QP fallback), {backtracked} scaled back by the exact check",
             args.safety_margin
         );
     }
