@@ -56,8 +56,11 @@ fn actor_bytes(hidden: &[usize]) -> Vec<u8> {
     serialize(views, Some(meta)).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// States (joints, obstacle, observation) visited by random actions on Task 2.
-fn visited(n: usize) -> (ReachEnv, Vec<([f64; 3], Aabb, [f64; 15])>) {
+/// A visited state: joints, obstacle, observation.
+type Visited = ([f64; 3], Aabb, [f64; 15]);
+
+/// States visited by random actions on Task 2.
+fn visited(n: usize) -> (ReachEnv, Vec<Visited>) {
     let mut env = ReachEnv::new(EnvConfig::default(), 5).unwrap_or_else(|e| panic!("{e}"));
     let mut rng = ChaCha8Rng::seed_from_u64(6);
     env.reset(None).unwrap_or_else(|e| panic!("{e}"));

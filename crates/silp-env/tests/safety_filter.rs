@@ -138,7 +138,7 @@ fn filtered_actions_keep_the_margin_and_are_nearest() {
     }
     assert!(
         projected > 50 && unchanged > 1000,
-        "projected {projected} relaxed {relaxed} unchanged {unchanged}"
+        "projected {projected} relaxed {relaxed} unchanged {unchanged} backtracked {backtracked}"
     );
 }
 
