@@ -12,7 +12,8 @@
 //! minimise ½‖u − a‖²   subject to   G u ≥ h,   −1 ≤ u ≤ 1.
 //! ```
 //!
-//! Constraints that no `u` in the bounds can violate (`h ≤ −‖g‖₁`) are dropped; if the
+//! Constraints that no `u` in the bounds can violate (`h ≤ −‖g‖₁`), and those no `u` can
+//! change (`‖g‖₁ < 0.1 mm`, [`MIN_STEERABLE`]), are dropped; if the
 //! policy's action already satisfies the rest it is returned unchanged and no QP is
 //! solved. **Fallback**: when the QP is infeasible (e.g. the state is already closer
 //! than the margin and one step cannot restore it), or clarabel cannot finish it (max
@@ -36,6 +37,12 @@ use silp_kin::ACTION_SCALE;
 use crate::collision::ArmCollision;
 use crate::error::{EnvError, Result};
 use crate::workspace::Aabb;
+
+/// Constraints whose distance no action in the bounds changes by this much (m) are left
+/// out: the base, the shoulder and points on the pan axis cannot be steered, and keeping
+/// them made the QP infeasible whenever the obstacle stood next to the base. The exact
+/// check after the QP still guards every step.
+pub const MIN_STEERABLE: f64 = 1e-4;
 
 /// Settings of the filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -244,7 +251,12 @@ impl SafetyFilter {
                 });
             }
         }
-        out.retain(|k| k.h > -(k.g[0].abs() + k.g[1].abs() + k.g[2].abs()));
+        out.retain(|k| {
+            let reach = k.g[0].abs() + k.g[1].abs() + k.g[2].abs();
+            // redundant: no action in the bounds can violate it; unsteerable: no action can
+            // change the distance by 0.1 mm (the base, the shoulder, points on the pan axis)
+            k.h > -reach && reach >= MIN_STEERABLE
+        });
         out
     }
 
