@@ -8,6 +8,10 @@
 //! randomly select a valid action"). Reaching within `err` of the goal gives +1 and ends
 //! the episode; otherwise the reward is `−|ee − g|`. After `max_steps` steps the episode
 //! is truncated.
+//!
+//! Two settings go beyond the paper and are off by default: a dynamic [`Scenario`] moves
+//! the obstacle or the goal after a step (the observation shows the current ones), and
+//! the QP [`SafetyFilter`] replaces the action by the closest safe one before it runs.
 
 use std::sync::Arc;
 

@@ -5,7 +5,9 @@
 //! [`VecEnv`] steps many into caller-provided buffers, [`TaskSampler`] draws the paper's
 //! three tasks with verified-reachable, collision-free starts and goals, and
 //! [`ArmCollision`] checks configurations (fast path, parry reference, and the rapier
-//! world in [`RapierScene`]).
+//! world in [`RapierScene`]). Beyond the paper: [`Scenario`] moves the obstacle and goal
+//! during an episode, [`SafetyFilter`] (a clarabel QP) keeps the arm clear of them, and
+//! [`NativePolicy`] runs a trained actor exported by the Python trainer.
 //!
 //! ```
 //! use silp_env::{EnvConfig, ReachEnv};
