@@ -35,7 +35,7 @@ TIMING = {"wall_s", "updates_per_s", "planner_s"}
 
 
 def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "trainer", *args], capture_output=True, text=True, env=env, timeout=300)
+    return subprocess.run([sys.executable, "-m", "trainer", *args], capture_output=True, text=True, env=env, timeout=900)  # a hang guard: Ray and torch start slowly on a loaded 2-core machine
 
 
 def sweep(out: Path, *args: str) -> subprocess.CompletedProcess:
