@@ -127,6 +127,29 @@ fn touches(
         .unwrap_or(true)
 }
 
+/// World bounding box of a capsule with segment ends `a`, `b` and radius `r`.
+#[inline]
+fn capsule_bbox(a: &Point3<f64>, b: &Point3<f64>, r: f64) -> Aabb {
+    Aabb {
+        min: [a.x.min(b.x) - r, a.y.min(b.y) - r, a.z.min(b.z) - r],
+        max: [a.x.max(b.x) + r, a.y.max(b.y) + r, a.z.max(b.z) + r],
+    }
+}
+
+/// World bounding box of an oriented box (centre `pose`, half extents `half`).
+#[inline]
+fn cuboid_bbox(pose: &Isometry3<f64>, half: &Vector3<f64>) -> Aabb {
+    let m = pose.rotation.to_rotation_matrix();
+    let m = m.matrix();
+    let ext: [f64; 3] =
+        std::array::from_fn(|row| (0..3).map(|col| m[(row, col)].abs() * half[col]).sum());
+    let c = pose.translation.vector;
+    Aabb {
+        min: [c.x - ext[0], c.y - ext[1], c.z - ext[2]],
+        max: [c.x + ext[0], c.y + ext[1], c.z + ext[2]],
+    }
+}
+
 fn pv(p: &Point3<f64>) -> PVector {
     PVector::new(p.x, p.y, p.z)
 }
@@ -227,12 +250,11 @@ impl ArmCollision {
             match &s.shape {
                 Shape::Capsule { a, b, r } => {
                     let (a, b) = (f * a, f * b);
-                    if s.table && a.z.min(b.z) - r < 0.0 {
+                    let bb = capsule_bbox(&a, &b, *r);
+                    if s.table && bb.min[2] < 0.0 {
                         return Contact::Table { shape: i };
                     }
-                    let lo = [a.x.min(b.x) - r, a.y.min(b.y) - r, a.z.min(b.z) - r];
-                    let hi = [a.x.max(b.x) + r, a.y.max(b.y) + r, a.z.max(b.z) + r];
-                    if !(Aabb { min: lo, max: hi }).overlaps(obstacle) {
+                    if !bb.overlaps(obstacle) {
                         continue;
                     }
                     if touches(
@@ -246,20 +268,10 @@ impl ArmCollision {
                 }
                 Shape::Cuboid { origin, half } => {
                     let pose = f * origin;
-                    let m = pose.rotation.to_rotation_matrix();
-                    let m = m.matrix();
-                    // World half extents of the oriented box's bounding box.
-                    let ext: [f64; 3] = std::array::from_fn(|row| {
-                        (0..3).map(|col| m[(row, col)].abs() * half[col]).sum()
-                    });
-                    let c = pose.translation.vector;
-                    if s.table && c.z - ext[2] < 0.0 {
+                    let bb = cuboid_bbox(&pose, half);
+                    if s.table && bb.min[2] < 0.0 {
                         return Contact::Table { shape: i };
                     }
-                    let bb = Aabb {
-                        min: [c.x - ext[0], c.y - ext[1], c.z - ext[2]],
-                        max: [c.x + ext[0], c.y + ext[1], c.z + ext[2]],
-                    };
                     if !bb.overlaps(obstacle) {
                         continue;
                     }
@@ -296,10 +308,7 @@ impl ArmCollision {
             {
                 Shape::Capsule { a, b, r } => {
                     let (a, b) = (f * a, f * b);
-                    let bb = Aabb {
-                        min: [a.x.min(b.x) - r, a.y.min(b.y) - r, a.z.min(b.z) - r],
-                        max: [a.x.max(b.x) + r, a.y.max(b.y) + r, a.z.max(b.z) + r],
-                    };
+                    let bb = capsule_bbox(&a, &b, *r);
                     (
                         Pose::identity(),
                         Box::new(Capsule::new(pv(&a), pv(&b), *r)),
@@ -308,17 +317,7 @@ impl ArmCollision {
                 }
                 Shape::Cuboid { origin, half } => {
                     let pose = f * origin;
-                    let m = pose.rotation.to_rotation_matrix();
-                    let ext: [f64; 3] = std::array::from_fn(|row| {
-                        (0..3)
-                            .map(|col| m.matrix()[(row, col)].abs() * half[col])
-                            .sum()
-                    });
-                    let t = pose.translation.vector;
-                    let bb = Aabb {
-                        min: [t.x - ext[0], t.y - ext[1], t.z - ext[2]],
-                        max: [t.x + ext[0], t.y + ext[1], t.z + ext[2]],
-                    };
+                    let bb = cuboid_bbox(&pose, half);
                     (
                         to_pose(&pose),
                         Box::new(Cuboid::new(PVector::new(half.x, half.y, half.z))),
@@ -358,6 +357,9 @@ impl ArmCollision {
         points: &[(usize, [f64; 3])],
     ) -> Vec<[[f64; 3]; 3]> {
         const H: f64 = 1e-6;
+        if points.is_empty() {
+            return Vec::new(); // far from everything: skip the seven FK evaluations
+        }
         let frames = self.frames(active);
         let local: Vec<Point3<f64>> = points
             .iter()
