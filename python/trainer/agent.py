@@ -31,6 +31,7 @@ class TensorBatch(NamedTuple):
     rew: torch.Tensor
     next_obs: torch.Tensor
     done: torch.Tensor
+    steps: torch.Tensor
 
 
 def to_tensors(b: Batch, device: torch.device) -> TensorBatch:
@@ -55,7 +56,7 @@ class Agent:
         self.cfg, self.device = cfg, device
         self.sac = cfg.algo == "sac"
         self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac).to(device)
-        self.critics = nn.ModuleList([Critic(OBS, ACT, cfg.hidden) for _ in range(2 if self.sac else 1)]).to(device)
+        self.critics = nn.ModuleList([Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features) for _ in range(2 if self.sac else 1)]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
@@ -99,7 +100,7 @@ class Agent:
             else:
                 assert self.actor_target is not None
                 q_next = self.critics_target[0](b.next_obs, self.actor_target(b.next_obs))
-            y = b.rew + cfg.gamma * (1.0 - b.done) * q_next
+            y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * q_next
         critic_loss = sum(((c(b.obs, b.act) - y) ** 2).mean() for c in self.critics)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()

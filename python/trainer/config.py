@@ -49,6 +49,8 @@ class TrainConfig:
     """Weight of the Q-filtered BC loss (paper: 0.03125)."""
     gamma: float = 0.98
     """Discount (IJCNN 2020)."""
+    n_step: int = 1
+    """n-step returns for the critic target (ours; the paper uses one-step targets). Not with her."""
     tau: float = 0.01
     """Target network Polyak rate (IJCNN 2020)."""
     actor_lr: float = 1e-4
@@ -62,6 +64,12 @@ class TrainConfig:
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
     hidden: tuple[int, ...] = (512, 256, 64)
     """Hidden layer sizes of actor and critics (IJCNN 2020)."""
+    critic_layer_norm: bool = False
+    """LayerNorm before each ReLU of the critics (ours; the paper's critics have none). The
+    actor is unchanged, so exported policies keep their format."""
+    critic_model_features: bool = False
+    """Give the critics f_s's predicted end-effector ee' and ee' - g as extra inputs
+    (trainer/model_features.py; ours). Needs raw observations: not with obs_norm."""
     random_epochs: int = 50
     """m: epochs of uniformly random valid actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
     ddpg_noise: float = 0.1
@@ -139,6 +147,12 @@ class TrainConfig:
             raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.demo_batch}")
         if self.method == "bc" and not self.bc_policies:
             raise ConfigError("method bc needs --bc-policies (actor .safetensors files of trained runs)")
+        if self.n_step < 1:
+            raise ConfigError(f"n_step must be at least 1, got {self.n_step}")
+        if self.n_step > 1 and self.method == "her":
+            raise ConfigError("n_step > 1 does not combine with method her (relabelled rewards are one-step)")
+        if self.critic_model_features and self.obs_norm:
+            raise ConfigError("critic_model_features computes f_s on raw observations; it does not combine with obs_norm")
         if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
             raise ConfigError("gamma must be in (0, 1) and tau in (0, 1]")
 
@@ -159,6 +173,9 @@ class TrainConfig:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
         skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every"}
         d = json.loads(self.to_json())
+        for k, default in (("n_step", 1), ("critic_layer_norm", False), ("critic_model_features", False)):  # added later: runs without
+            if d.get(k) == default:  # them keep the identity they had before
+                del d[k]
         return {k: v for k, v in d.items() if k not in skip}
 
 

@@ -7,14 +7,21 @@ import math
 import torch
 from torch import nn
 
+from trainer.model_features import FEATURES, ModelFeatures
+
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 
 
-def mlp(sizes: list[int]) -> nn.Sequential:
+def mlp(sizes: list[int], layer_norm: bool = False) -> nn.Sequential:
+    """Linear layers with ReLU between them; ``layer_norm`` puts a LayerNorm (Ba et al.
+    2016) before each ReLU, as in the critics of RLPD (Ball et al. 2023) and BRO (Nauman et
+    al. 2024)."""
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
         if i < len(sizes) - 2:
+            if layer_norm:
+                layers.append(nn.LayerNorm(sizes[i + 1]))
             layers.append(nn.ReLU())
     return nn.Sequential(*layers)
 
@@ -51,11 +58,18 @@ class Actor(nn.Module):
 
 
 class Critic(nn.Module):
-    """Q(s, a); SAC uses two (clipped double Q), DDPG one."""
+    """Q(s, a); SAC uses two (clipped double Q), DDPG one. With ``model_features`` the
+    input also holds f_s's predicted end-effector and its offset to the goal
+    (trainer/model_features.py)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...]) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], layer_norm: bool = False, model_features: bool = False
+    ) -> None:
         super().__init__()
-        self.q = mlp([obs_dim + act_dim, *hidden, 1])
+        self.features = ModelFeatures() if model_features else None
+        extra = FEATURES if model_features else 0
+        self.q = mlp([obs_dim + act_dim + extra, *hidden, 1], layer_norm)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self.q(torch.cat([obs, act], dim=-1)).squeeze(-1)
+        parts = [obs, act] if self.features is None else [obs, act, self.features(obs, act)]
+        return self.q(torch.cat(parts, dim=-1)).squeeze(-1)

@@ -52,8 +52,8 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         self.rng = np.random.default_rng(cfg.seed)
         self.agent = Agent(cfg, self.device)
-        self.buffer = ReplayBuffer(cfg.buffer_size)
-        self.demos = ReplayBuffer(cfg.demo_buffer_size) if cfg.method in ("silp", "bc") else None
+        self.buffer = ReplayBuffer(cfg.buffer_size, cfg.n_step, cfg.gamma)
+        self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
         self.venv = silp.VecEnv(task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
         self.evaluator = Evaluator(cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.success_radius)
         self.epoch = 0

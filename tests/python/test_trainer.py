@@ -133,6 +133,76 @@ def test_her_rewards_equal_env_compute_reward():
     assert (b.rew == 1.0).any()
 
 
+def test_n_step_rows_match_a_direct_sum_over_the_episode():
+    env = silp.Env(task=2, seed=3, max_steps=60)
+    rng = np.random.default_rng(1)
+    rows, state = [], env.reset(5)
+    while True:  # random actions: collisions happen, episodes end by the time limit
+        a = rng.uniform(-1, 1, 3)
+        nxt, r, term, trunc, coll, *_ = env.step(a)
+        rows.append((state, a, r, state if coll else nxt, float(term), coll))
+        state = nxt
+        if term or trunc:
+            break
+    obs, act, rew, next_obs, done, coll = (np.array(c) for c in zip(*rows))
+    assert coll.sum() >= 2
+    gamma, n = 0.9, 4
+    buf = ReplayBuffer(1000, n_step=n, gamma=gamma)
+    buf.add_episode(obs, act, rew, next_obs, done, coll)
+    T = len(rew)
+    for t in range(T):
+        ret, m = 0.0, 0
+        while m < n and t + m < T:  # the chain stops after a goal, a collision or the last row
+            ret += gamma**m * rew[t + m]
+            m += 1
+            if done[t + m - 1] or coll[t + m - 1]:
+                break
+        assert buf.steps[t] == m
+        np.testing.assert_allclose(buf.rew[t], ret, rtol=1e-6)
+        np.testing.assert_allclose(buf.next_obs[t], next_obs[t + m - 1].astype(np.float32))
+    one = ReplayBuffer(1000)
+    one.add_episode(obs, act, rew, next_obs, done, coll)
+    assert (one.steps[:T] == 1).all() and np.allclose(one.rew[:T], rew)
+    with pytest.raises(ValueError, match="one-step"):
+        buf.sample_her(rng, 8, 4, 0.05)
+
+
+def test_n_step_silp_trains_end_to_end(tmp_path):
+    train(tmp_path, "--method", "silp", "--n-step", "3")
+    cfg = json.loads((tmp_path / "task2_sac_silp_s0" / "config.json").read_text())
+    assert cfg["n_step"] == 3
+    assert len(metrics(tmp_path / "task2_sac_silp_s0")) == 2
+
+
+def test_critic_model_features_equal_the_env_transition():
+    from trainer.model_features import ModelFeatures, tcp
+
+    robot = silp.Robot()
+    rng = np.random.default_rng(2)
+    q = rng.uniform(-3.0, 3.0, (300, 3))
+    np.testing.assert_allclose(tcp(torch.as_tensor(q)).numpy(), [robot.tcp(x) for x in q], atol=1e-12)
+    env = silp.Env(task=2, seed=4)
+    feats = ModelFeatures().double()
+    for ep in range(20):
+        s = env.reset(ep)
+        s[0] = robot.active_limits[0, 1] - 0.05  # actions that push the pan past its limit saturate
+        a = rng.uniform(-1, 1, 3)
+        nxt = np.asarray(robot.f_s(s, a))
+        f = feats(torch.as_tensor(s)[None], torch.as_tensor(a)[None])[0].numpy()
+        np.testing.assert_allclose(f[:3], nxt[3:6], atol=1e-12)
+        np.testing.assert_allclose(f[3:], nxt[3:6] - s[12:15], atol=1e-12)
+
+
+def test_critic_options_train_end_to_end(tmp_path):
+    train(tmp_path, "--method", "silp", "--critic-model-features", "--critic-layer-norm")
+    run = tmp_path / "task2_sac_silp_s0"
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["critic_model_features"] and cfg["critic_layer_norm"]
+    assert len(metrics(run)) == 2 and (run / "actor.safetensors").exists()
+    with pytest.raises(ConfigError, match="obs_norm"):
+        TrainConfig(critic_model_features=True, obs_norm=True).validate()
+
+
 def test_same_seed_runs_are_identical(tmp_path):
     train(tmp_path / "a", "--method", "silp")
     train(tmp_path / "b", "--method", "silp")
@@ -174,6 +244,8 @@ def test_config_validation():
         TrainConfig(algo="ppo").validate()
     with pytest.raises(ConfigError, match="bc-policies"):
         TrainConfig(method="bc").validate()
+    with pytest.raises(ConfigError, match="her"):
+        TrainConfig(method="her", n_step=3).validate()
 
 
 def test_report_aggregates_seeds(tmp_path):
