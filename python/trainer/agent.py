@@ -118,7 +118,10 @@ class Agent:
         if n_demo > 0:
             obs_d, act_d, pi_d = b.obs[-n_demo:], b.act[-n_demo:], a_det[-n_demo:]
             with torch.no_grad():
-                q_filter = (self.q_min(self.critics, obs_d, act_d) > self.q_min(self.critics, obs_d, pi_d)).float()
+                if cfg.q_filter:
+                    q_filter = (self.q_min(self.critics, obs_d, act_d) > self.q_min(self.critics, obs_d, pi_d)).float()
+                else:
+                    q_filter = torch.ones(n_demo, device=self.device)
             bc = bc_loss(pi_d, act_d, q_filter)
             actor_loss = cfg.lambda1 * j.sum() + cfg.lambda2 * bc
             metrics["losses/bc"] = bc.detach().item()
@@ -186,6 +189,7 @@ class Agent:
         with torch.no_grad():
             self.log_alpha.copy_(d["log_alpha"])
         self.alpha_opt.load_state_dict(d["alpha_opt"])
-        self.norm.load_state_dict({k: v.numpy() for k, v in d["obs_norm"].items()})
+        if "obs_norm" in d:  # checkpoints from before the normaliser hold none (it was off)
+            self.norm.load_state_dict({k: v.numpy() for k, v in d["obs_norm"].items()})
         if self.actor_target is not None:
             self.actor_target.load_state_dict(d["actor_target"])

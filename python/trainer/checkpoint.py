@@ -11,6 +11,8 @@ import numpy as np
 import torch
 from safetensors.torch import save_file
 
+from trainer.config import TrainConfig
+
 
 class CheckpointError(RuntimeError):
     """A checkpoint is missing, corrupt, or from another configuration."""
@@ -49,7 +51,10 @@ def load(path: Path, identity: dict) -> dict:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # torch raises several types on corrupt files
         raise CheckpointError(f"cannot read checkpoint {path}: {e}") from e
-    theirs = json.loads(ckpt.get("identity", "{}"))
+    if "identity" not in ckpt:
+        raise CheckpointError(f"checkpoint {path} has no configuration identity; it was not written by silp-train")
+    # A setting added after the checkpoint was written had its default value then.
+    theirs = {**TrainConfig().identity(), **json.loads(ckpt["identity"])}
     if theirs != identity:
         diff = sorted(k for k in set(theirs) | set(identity) if theirs.get(k) != identity.get(k))
         raise CheckpointError(f"checkpoint {path} was written by a different configuration (differs in: {', '.join(diff)})")

@@ -47,6 +47,9 @@ class TrainConfig:
     """Weight of the policy objective J (paper: 0.004)."""
     lambda2: float = 0.03125
     """Weight of the Q-filtered BC loss (paper: 0.03125)."""
+    q_filter: bool = True
+    """Apply the BC loss only where Q(s, a_demo) > Q(s, pi(s)) (paper Eq. 4); off, every demo
+    row is cloned (an ablation, ours)."""
     gamma: float = 0.98
     """Discount (IJCNN 2020)."""
     n_step: int = 1
@@ -173,9 +176,6 @@ class TrainConfig:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
         skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every"}
         d = json.loads(self.to_json())
-        for k, default in (("n_step", 1), ("critic_layer_norm", False), ("critic_model_features", False)):  # added later: runs without
-            if d.get(k) == default:  # them keep the identity they had before
-                del d[k]
         return {k: v for k, v in d.items() if k not in skip}
 
 

@@ -84,6 +84,16 @@ def test_bc_loss_zero_where_filter_zero():
     assert bc_loss(pi, a, torch.ones(3)).item() == pytest.approx(0.14 + 1.25 + 1.0)
 
 
+def test_q_filter_off_clones_every_demo_row(tmp_path):
+    rates = {}
+    for qf in (True, False):
+        cfg = TrainConfig(method="silp", hidden=(16,), q_filter=qf, updates_per_epoch=1, out=tmp_path / str(qf), progress=False, random_epochs=0)
+        t = Trainer(cfg)
+        t.collect()
+        rates[qf] = t.update()["charts/q_filter_rate"]
+    assert rates[False] == 1.0 and 0.0 <= rates[True] <= 1.0
+
+
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
     cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)

@@ -6,7 +6,7 @@
 //! the counts of each rejection are kept in [`SamplerStats`].
 
 use rand::Rng;
-use silp_kin::RobotModel;
+use silp_kin::{IkSolution, RobotModel};
 
 use crate::collision::ArmCollision;
 use crate::error::{EnvError, Result};
@@ -118,7 +118,9 @@ pub struct SamplerStats {
 
 /// Outcome of checking one end-effector point.
 enum PointCheck {
-    Ok([f64; 3]),
+    /// The collision-free gripper-down IK branches, in IK order (front before back,
+    /// elbow up before down); never empty.
+    Free(Vec<IkSolution>),
     Unreachable,
     Colliding,
 }
@@ -128,19 +130,29 @@ fn check_point(arm: &ArmCollision, p: &[f64; 3], obstacle: &Aabb) -> Result<Poin
     if sols.is_empty() {
         return Ok(PointCheck::Unreachable);
     }
-    Ok(sols
-        .iter()
-        .find(|s| !arm.check(&s.joints, obstacle).is_collision())
-        .map_or(PointCheck::Colliding, |s| PointCheck::Ok(s.joints)))
+    let free: Vec<IkSolution> = sols
+        .into_iter()
+        .filter(|s| !arm.check(&s.joints, obstacle).is_collision())
+        .collect();
+    Ok(if free.is_empty() { PointCheck::Colliding } else { PointCheck::Free(free) })
 }
 
 /// Whether `goal` is reachable with the gripper down by a configuration that does not
 /// touch `obstacle` (the sampler's goal test, reused by moving scenes).
 pub(crate) fn goal_is_valid(arm: &ArmCollision, goal: &[f64; 3], obstacle: &Aabb) -> Result<bool> {
-    Ok(matches!(
-        check_point(arm, goal, obstacle)?,
-        PointCheck::Ok(_)
-    ))
+    Ok(matches!(check_point(arm, goal, obstacle)?, PointCheck::Free(_)))
+}
+
+/// The start configuration: the first start branch whose family (front/back, elbow
+/// up/down) some free goal branch shares, else the first start branch. Moving between
+/// families passes the stretched-arm singularity or the far side of the pan window, which
+/// is not what the paper's tasks are about (docs/DESIGN.md, "Tasks").
+fn start_branch(start: &[IkSolution], goal: &[IkSolution]) -> [f64; 3] {
+    start
+        .iter()
+        .find(|s| goal.iter().any(|g| g.front == s.front && g.elbow_up == s.elbow_up))
+        .unwrap_or(&start[0])
+        .joints
 }
 
 /// Draws episodes of a task.
@@ -212,8 +224,8 @@ impl TaskSampler {
             return Ok(None);
         }
         let obstacle = Aabb::from_center_size(obstacle_c, [w, w, h]);
-        let start_joints = match check_point(arm, &start, &obstacle)? {
-            PointCheck::Ok(j) => j,
+        let start_free = match check_point(arm, &start, &obstacle)? {
+            PointCheck::Free(free) => free,
             PointCheck::Unreachable => {
                 self.stats.start_unreachable += 1;
                 return Ok(None);
@@ -223,8 +235,8 @@ impl TaskSampler {
                 return Ok(None);
             }
         };
-        match check_point(arm, &goal, &obstacle)? {
-            PointCheck::Ok(_) => {}
+        let goal_free = match check_point(arm, &goal, &obstacle)? {
+            PointCheck::Free(free) => free,
             PointCheck::Unreachable => {
                 self.stats.goal_unreachable += 1;
                 return Ok(None);
@@ -233,7 +245,8 @@ impl TaskSampler {
                 self.stats.goal_colliding += 1;
                 return Ok(None);
             }
-        }
+        };
+        let start_joints = start_branch(&start_free, &goal_free);
         let start_ee = arm.robot().tcp_position(&start_joints);
         Ok(Some(Episode {
             start_joints,

@@ -108,3 +108,42 @@ fn task_names_parse_and_unknown_names_list_valid_ones() {
     let e = "task9".parse::<TaskId>().unwrap_err().to_string();
     assert!(e.contains("task9") && e.contains("1, 2, 3"), "{e}");
 }
+
+/// The start configuration is in an IK family (front/back, elbow up/down) that a free goal
+/// branch shares whenever such a start branch exists; otherwise it is the first free one.
+#[test]
+fn start_branch_shares_a_family_with_the_goal_when_it_can() {
+    for task in [TaskId::Task1, TaskId::Task2, TaskId::Task3] {
+        let (eps, arm, _) = sampler_episodes(task, 300);
+        let (mut shared, mut moved) = (0, 0);
+        for ep in &eps {
+            let free = |p: &[f64; 3]| -> Vec<silp_kin::IkSolution> {
+                arm.robot()
+                    .ik_gripper_down(p)
+                    .unwrap()
+                    .into_iter()
+                    .filter(|s| !arm.check(&s.joints, &ep.obstacle).is_collision())
+                    .collect()
+            };
+            let (starts, goals) = (free(&ep.start_ee), free(&ep.goal));
+            let chosen = starts
+                .iter()
+                .find(|s| distance(&s.joints, &ep.start_joints) < 1e-9)
+                .expect("the start is one of its point's free IK branches");
+            let fits = |s: &silp_kin::IkSolution| {
+                goals
+                    .iter()
+                    .any(|g| g.front == s.front && g.elbow_up == s.elbow_up)
+            };
+            if starts.iter().any(fits) {
+                assert!(fits(chosen), "{task:?} {ep:?}");
+                shared += 1;
+            } else {
+                assert_eq!(chosen, &starts[0]);
+            }
+            moved += usize::from(chosen != &starts[0]);
+        }
+        // Most episodes have a shared family, and the rule changes the start in some.
+        assert!(shared > 200 && moved > 10, "{task:?}: shared {shared}, moved {moved}");
+    }
+}
