@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from trainer.config import TrainConfig
-from trainer.networks import Actor, Critic
+from trainer.networks import Actor, Critic, GoalDelta, fold_goal_delta
 from trainer.normalizer import Normalizer
 from trainer.replay import ACT, OBS, Batch
 
@@ -55,8 +55,8 @@ class Agent:
     def __init__(self, cfg: TrainConfig, device: torch.device) -> None:
         self.cfg, self.device = cfg, device
         self.sac = cfg.algo == "sac"
-        self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac).to(device)
-        self.critics = nn.ModuleList([Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features) for _ in range(2 if self.sac else 1)]).to(device)
+        self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta).to(device)
+        self.critics = nn.ModuleList([Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features, cfg.goal_delta) for _ in range(2 if self.sac else 1)]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
@@ -173,8 +173,12 @@ class Agent:
         return d
 
     def export_actor(self) -> nn.Module:
-        """A copy of the actor that takes raw states: the normaliser folded into its first layer."""
+        """A copy of the actor that takes raw states and has the plain layout: the goal-offset
+        feature and the normaliser folded into its first layer."""
         actor = copy.deepcopy(self.actor).cpu()
+        if isinstance(actor.pre, GoalDelta):  # obs_norm is off then (config check)
+            actor.body[0] = fold_goal_delta(actor.body[0])
+            actor.pre = nn.Identity()
         first = actor.body[0]
         assert isinstance(first, nn.Linear)
         self.norm.fold_into(first)

@@ -67,6 +67,10 @@ class TrainConfig:
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
     hidden: tuple[int, ...] = (512, 256, 64)
     """Hidden layer sizes of actor and critics (IJCNN 2020)."""
+    goal_delta: bool = False
+    """Give actor and critics ``10 (g - ee)`` as three extra inputs (trainer/networks.py,
+    GoalDelta; ours). Folded into the exported actor, whose format does not change. Not with
+    obs_norm."""
     critic_layer_norm: bool = False
     """LayerNorm before each ReLU of the critics (ours; the paper's critics have none). The
     actor is unchanged, so exported policies keep their format."""
@@ -154,6 +158,8 @@ class TrainConfig:
             raise ConfigError(f"n_step must be at least 1, got {self.n_step}")
         if self.n_step > 1 and self.method == "her":
             raise ConfigError("n_step > 1 does not combine with method her (relabelled rewards are one-step)")
+        if self.goal_delta and self.obs_norm:
+            raise ConfigError("goal_delta computes g - ee on raw observations; it does not combine with obs_norm")
         if self.critic_model_features and self.obs_norm:
             raise ConfigError("critic_model_features computes f_s on raw observations; it does not combine with obs_norm")
         if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:

@@ -26,26 +26,55 @@ def mlp(sizes: list[int], layer_norm: bool = False) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+GOAL_DELTA_SCALE = 10.0
+"""Scale of the goal-offset input feature: ``10 (g - ee)``, the offset in decimetres."""
+
+
+class GoalDelta(nn.Module):
+    """Appends ``GOAL_DELTA_SCALE * (g - ee)`` to the 15-d state (option ``goal_delta``).
+    A linear function of the state, so an actor's first layer absorbs it exactly on export
+    (:func:`fold_goal_delta`); what it changes is the conditioning: the network no longer
+    has to learn equal and opposite weights on ee and g to locate the goal to a centimetre."""
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return torch.cat([obs, GOAL_DELTA_SCALE * (obs[..., 12:15] - obs[..., 3:6])], -1)
+
+
+def fold_goal_delta(first: nn.Linear) -> nn.Linear:
+    """A Linear on the 15-d state equal to ``first`` applied to ``GoalDelta()(state)``."""
+    with torch.no_grad():
+        w = first.weight.double()
+        extra = GOAL_DELTA_SCALE * w[:, 15:18]
+        w15 = w[:, :15].clone()
+        w15[:, 12:15] += extra
+        w15[:, 3:6] -= extra
+        out = nn.Linear(15, first.out_features).to(first.weight.device)
+        out.weight.copy_(w15.float())
+        out.bias.copy_(first.bias)
+    return out
+
+
 class Actor(nn.Module):
     """Deterministic (DDPG) or tanh-Gaussian (SAC) policy. ``forward`` gives the
     deterministic action ``tanh(mu(s))`` in both cases; that is what evaluation, the BC
     target of SAC and the exported policy use."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], stochastic: bool) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], stochastic: bool, goal_delta: bool = False) -> None:
         super().__init__()
         self.stochastic = stochastic
-        self.body = mlp([obs_dim, *hidden])
+        self.pre = GoalDelta() if goal_delta else nn.Identity()
+        self.body = mlp([obs_dim + (3 if goal_delta else 0), *hidden])
         self.body.append(nn.ReLU())
         self.mu = nn.Linear(hidden[-1], act_dim)
         self.log_std = nn.Linear(hidden[-1], act_dim) if stochastic else None
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.mu(self.body(obs)))
+        return torch.tanh(self.mu(self.body(self.pre(obs))))
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """SAC: a reparameterised sample, its log-probability (with the tanh correction of
         Haarnoja et al. 2018, App. C), and the deterministic action."""
-        h = self.body(obs)
+        h = self.body(self.pre(obs))
         mu = self.mu(h)
         assert self.log_std is not None
         log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
@@ -63,13 +92,15 @@ class Critic(nn.Module):
     (trainer/model_features.py)."""
 
     def __init__(
-        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], layer_norm: bool = False, model_features: bool = False
+        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], layer_norm: bool = False, model_features: bool = False,
+        goal_delta: bool = False,
     ) -> None:
         super().__init__()
         self.features = ModelFeatures() if model_features else None
-        extra = FEATURES if model_features else 0
+        self.pre = GoalDelta() if goal_delta else nn.Identity()
+        extra = (FEATURES if model_features else 0) + (3 if goal_delta else 0)
         self.q = mlp([obs_dim + act_dim + extra, *hidden, 1], layer_norm)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        parts = [obs, act] if self.features is None else [obs, act, self.features(obs, act)]
+        parts = [self.pre(obs), act] if self.features is None else [self.pre(obs), act, self.features(obs, act)]
         return self.q(torch.cat(parts, dim=-1)).squeeze(-1)

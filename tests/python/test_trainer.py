@@ -203,6 +203,25 @@ def test_critic_model_features_equal_the_env_transition():
         np.testing.assert_allclose(f[3:], nxt[3:6] - s[12:15], atol=1e-12)
 
 
+def test_goal_delta_folds_into_the_exported_actor(tmp_path):
+    from trainer.agent import Agent
+
+    agent = Agent(TrainConfig(goal_delta=True, hidden=(32, 16)), torch.device("cpu"))
+    x = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (200, 15)), dtype=torch.float32)
+    exported = agent.export_actor()
+    torch.testing.assert_close(exported(x), agent.actor(x), atol=2e-6, rtol=0)
+    assert isinstance(exported.pre, torch.nn.Identity) and exported.body[0].in_features == 15
+    train(tmp_path, "--method", "silp", "--goal-delta")
+    native = silp.NativePolicy(tmp_path / "task2_sac_silp_s0" / "actor.safetensors")
+    from trainer.checkpoint import load_actor
+
+    actor = load_actor(tmp_path / "task2_sac_silp_s0" / "actor.safetensors")
+    obs = silp.Env(task=2, seed=0).reset(3)
+    np.testing.assert_allclose(native.act(obs), actor(torch.as_tensor(obs, dtype=torch.float32)).detach().numpy(), atol=1e-5)
+    with pytest.raises(ConfigError, match="obs_norm"):
+        TrainConfig(goal_delta=True, obs_norm=True).validate()
+
+
 def test_critic_options_train_end_to_end(tmp_path):
     train(tmp_path, "--method", "silp", "--critic-model-features", "--critic-layer-norm")
     run = tmp_path / "task2_sac_silp_s0"
