@@ -11,7 +11,7 @@ import numpy as np
 import torch
 from safetensors.torch import save_file
 
-from trainer.config import TrainConfig
+from trainer.config import LEGACY
 
 
 class CheckpointError(RuntimeError):
@@ -53,8 +53,8 @@ def load(path: Path, identity: dict) -> dict:
         raise CheckpointError(f"cannot read checkpoint {path}: {e}") from e
     if "identity" not in ckpt:
         raise CheckpointError(f"checkpoint {path} has no configuration identity; it was not written by silp-train")
-    # A setting added after the checkpoint was written had its default value then.
-    theirs = {**TrainConfig().identity(), **json.loads(ckpt["identity"])}
+    # A setting added after the checkpoint was written had its legacy value then.
+    theirs = {**LEGACY, **json.loads(ckpt["identity"])}
     if theirs != identity:
         diff = sorted(k for k in set(theirs) | set(identity) if theirs.get(k) != identity.get(k))
         raise CheckpointError(f"checkpoint {path} was written by a different configuration (differs in: {', '.join(diff)})")

@@ -13,6 +13,15 @@ METHODS = ("baseline", "her", "silp", "bc")
 HINDSIGHT = ("final", "closest", "random")
 
 
+LEGACY = {
+    "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
+    "critic_layer_norm": False, "critic_model_features": False,
+}
+"""Settings added after the first runs, with the value those runs had: a ``config.json`` or
+checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
+by default now, but runs from before it existed had no such input)."""
+
+
 class ConfigError(ValueError):
     """A configuration value is invalid (the message lists valid values)."""
 
@@ -67,9 +76,10 @@ class TrainConfig:
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
     hidden: tuple[int, ...] = (512, 256, 64)
     """Hidden layer sizes of actor and critics (IJCNN 2020)."""
-    goal_delta: bool = False
+    goal_delta: bool = True
     """Give actor and critics ``10 (g - ee)`` as three extra inputs (trainer/networks.py,
-    GoalDelta; ours). Folded into the exported actor, whose format does not change. Not with
+    GoalDelta; ours, on since 2026-12-15: it doubles SAC-SILP's Task 2 success, see
+    REPRODUCTION.md). Folded into the exported actor, whose format does not change. Not with
     obs_norm."""
     critic_layer_norm: bool = False
     """LayerNorm before each ReLU of the critics (ours; the paper's critics have none). The
@@ -159,7 +169,7 @@ class TrainConfig:
         if self.n_step > 1 and self.method == "her":
             raise ConfigError("n_step > 1 does not combine with method her (relabelled rewards are one-step)")
         if self.goal_delta and self.obs_norm:
-            raise ConfigError("goal_delta computes g - ee on raw observations; it does not combine with obs_norm")
+            raise ConfigError("goal_delta (on by default) computes g - ee on raw observations; pass --no-goal-delta with --obs-norm")
         if self.critic_model_features and self.obs_norm:
             raise ConfigError("critic_model_features computes f_s on raw observations; it does not combine with obs_norm")
         if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
@@ -172,7 +182,7 @@ class TrainConfig:
 
     @staticmethod
     def from_json(text: str) -> "TrainConfig":
-        d = json.loads(text)
+        d = {**LEGACY, **json.loads(text)}
         d["hidden"] = tuple(d["hidden"])
         d["bc_policies"] = tuple(d.get("bc_policies", ()))
         known = {f.name for f in dataclasses.fields(TrainConfig)}

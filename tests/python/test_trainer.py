@@ -218,7 +218,7 @@ def test_goal_delta_folds_into_the_exported_actor(tmp_path):
     actor = load_actor(tmp_path / "task2_sac_silp_s0" / "actor.safetensors")
     obs = silp.Env(task=2, seed=0).reset(3)
     np.testing.assert_allclose(native.act(obs), actor(torch.as_tensor(obs, dtype=torch.float32)).detach().numpy(), atol=1e-5)
-    with pytest.raises(ConfigError, match="obs_norm"):
+    with pytest.raises(ConfigError, match="obs-norm"):
         TrainConfig(goal_delta=True, obs_norm=True).validate()
 
 
@@ -275,6 +275,11 @@ def test_config_validation():
         TrainConfig(method="bc").validate()
     with pytest.raises(ConfigError, match="her"):
         TrainConfig(method="her", n_step=3).validate()
+    # A config.json from before a setting existed reads back as the run behaved then.
+    old = json.loads(TrainConfig().to_json())
+    del old["goal_delta"], old["n_step"]
+    back = TrainConfig.from_json(json.dumps(old))
+    assert back.goal_delta is False and back.n_step == 1 and TrainConfig().goal_delta is True
 
 
 def test_report_aggregates_seeds(tmp_path):
