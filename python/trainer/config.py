@@ -78,8 +78,8 @@ class TrainConfig:
     """Hidden layer sizes of actor and critics (IJCNN 2020)."""
     goal_delta: bool = True
     """Give actor and critics ``10 (g - ee)`` as three extra inputs (trainer/networks.py,
-    GoalDelta; ours, on since 2026-12-15: it doubles SAC-SILP's Task 2 success, see
-    REPRODUCTION.md). Folded into the exported actor, whose format does not change. Not with
+    GoalDelta; ours, on since 2026-12-15: SAC-SILP Task 2 went from 27 to 61 % on one
+    seed, REPRODUCTION.md). Folded into the exported actor, whose format does not change. Not with
     obs_norm."""
     critic_layer_norm: bool = False
     """LayerNorm before each ReLU of the critics (ours; the paper's critics have none). The

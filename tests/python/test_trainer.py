@@ -229,7 +229,7 @@ def test_critic_options_train_end_to_end(tmp_path):
     assert cfg["critic_model_features"] and cfg["critic_layer_norm"]
     assert len(metrics(run)) == 2 and (run / "actor.safetensors").exists()
     with pytest.raises(ConfigError, match="obs_norm"):
-        TrainConfig(critic_model_features=True, obs_norm=True).validate()
+        TrainConfig(critic_model_features=True, obs_norm=True, goal_delta=False).validate()
 
 
 def test_same_seed_runs_are_identical(tmp_path):
