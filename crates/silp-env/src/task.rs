@@ -134,13 +134,22 @@ fn check_point(arm: &ArmCollision, p: &[f64; 3], obstacle: &Aabb) -> Result<Poin
         .into_iter()
         .filter(|s| !arm.check(&s.joints, obstacle).is_collision())
         .collect();
-    Ok(if free.is_empty() { PointCheck::Colliding } else { PointCheck::Free(free) })
+    Ok(if free.is_empty() {
+        PointCheck::Colliding
+    } else {
+        PointCheck::Free(free)
+    })
 }
 
 /// Whether `goal` is reachable with the gripper down by a configuration that does not
 /// touch `obstacle` (the sampler's goal test, reused by moving scenes).
+/// Stops at the first free branch: moving scenes call it on every move.
 pub(crate) fn goal_is_valid(arm: &ArmCollision, goal: &[f64; 3], obstacle: &Aabb) -> Result<bool> {
-    Ok(matches!(check_point(arm, goal, obstacle)?, PointCheck::Free(_)))
+    Ok(arm
+        .robot()
+        .ik_gripper_down(goal)?
+        .iter()
+        .any(|s| !arm.check(&s.joints, obstacle).is_collision()))
 }
 
 /// The start configuration: the first start branch whose family (front/back, elbow
@@ -150,7 +159,10 @@ pub(crate) fn goal_is_valid(arm: &ArmCollision, goal: &[f64; 3], obstacle: &Aabb
 fn start_branch(start: &[IkSolution], goal: &[IkSolution]) -> [f64; 3] {
     start
         .iter()
-        .find(|s| goal.iter().any(|g| g.front == s.front && g.elbow_up == s.elbow_up))
+        .find(|s| {
+            goal.iter()
+                .any(|g| g.front == s.front && g.elbow_up == s.elbow_up)
+        })
         .unwrap_or(&start[0])
         .joints
 }

@@ -144,6 +144,9 @@ fn start_branch_shares_a_family_with_the_goal_when_it_can() {
             moved += usize::from(chosen != &starts[0]);
         }
         // Most episodes have a shared family, and the rule changes the start in some.
-        assert!(shared > 200 && moved > 10, "{task:?}: shared {shared}, moved {moved}");
+        assert!(
+            shared > 200 && moved > 10,
+            "{task:?}: shared {shared}, moved {moved}"
+        );
     }
 }
