@@ -56,7 +56,11 @@ class Agent:
         self.cfg, self.device = cfg, device
         self.sac = cfg.algo == "sac"
         self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta).to(device)
-        self.critics = nn.ModuleList([Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features, cfg.goal_delta) for _ in range(2 if self.sac else 1)]).to(device)
+        reward_model = (cfg.gamma, cfg.success_radius) if cfg.critic_reward_model else None
+        self.critics = nn.ModuleList([
+            Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features, cfg.goal_delta, reward_model)
+            for _ in range(2 if self.sac else 1)
+        ]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)

@@ -15,7 +15,8 @@ HINDSIGHT = ("final", "closest", "random")
 
 LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
-    "critic_layer_norm": False, "critic_model_features": False,
+    "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
+    "silp_finish_radius": 0.0,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -87,6 +88,10 @@ class TrainConfig:
     critic_model_features: bool = False
     """Give the critics f_s's predicted end-effector ee' and ee' - g as extra inputs
     (trainer/model_features.py; ours). Needs raw observations: not with obs_norm."""
+    critic_reward_model: bool = False
+    """Write each critic as ``Q = r^ + gamma (1 - d^) c + d^ e`` with the reward r^ and goal
+    flag d^ that f_s predicts for the step and (c, e) the MLP's two outputs
+    (trainer/networks.py, Critic; ours). Needs raw observations: not with obs_norm."""
     random_epochs: int = 50
     """m: epochs of uniformly random valid actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
     ddpg_noise: float = 0.1
@@ -105,6 +110,10 @@ class TrainConfig:
     """SILP hindsight goal when the real goal was missed: final, closest or random."""
     silp_check_edges: bool = False
     """SILP+: collision-check roadmap edges along a joint-space interpolation."""
+    silp_finish_radius: float = 0.0
+    """Goal-completion demos (ours, not the paper's): from every visited state within this
+    distance (m) of the real goal, the planned, collision-checked straight joint move into
+    it joins the demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
     bc_demos: int = 10_000
     """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
     bc_policies: tuple[str, ...] = ()
@@ -158,6 +167,8 @@ class TrainConfig:
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
             if getattr(self, f) < 1:
                 raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")
+        if not self.silp_finish_radius >= 0:
+            raise ConfigError(f"silp_finish_radius must be >= 0 (0 is off), got {self.silp_finish_radius}")
         if self.updates_per_epoch < 0 or self.random_epochs < 0:
             raise ConfigError("updates_per_epoch and random_epochs must be >= 0")
         if self.method in ("silp", "bc") and not 0 < self.demo_batch < self.batch_size:
@@ -170,8 +181,8 @@ class TrainConfig:
             raise ConfigError("n_step > 1 does not combine with method her (relabelled rewards are one-step)")
         if self.goal_delta and self.obs_norm:
             raise ConfigError("goal_delta (on by default) computes g - ee on raw observations; pass --no-goal-delta with --obs-norm")
-        if self.critic_model_features and self.obs_norm:
-            raise ConfigError("critic_model_features computes f_s on raw observations; it does not combine with obs_norm")
+        if (self.critic_model_features or self.critic_reward_model) and self.obs_norm:
+            raise ConfigError("critic_model_features and critic_reward_model compute f_s on raw observations; they do not combine with obs_norm")
         if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
             raise ConfigError("gamma must be in (0, 1) and tau in (0, 1]")
 

@@ -23,6 +23,7 @@ def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarra
         np.ascontiguousarray(np.concatenate(states)), offsets, reached=np.ascontiguousarray(e.success),
         d=cfg.silp_d, strategy=cfg.silp_strategy,
         check_edges=cfg.silp_check_edges, success_radius=cfg.success_radius, seed=seed,
+        finish_radius=cfg.silp_finish_radius,
     )
     return out["obs"], out["act"], out["rew"], out["next_obs"], out["done"].astype(np.float64)
 

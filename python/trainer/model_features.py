@@ -51,3 +51,13 @@ class ModelFeatures(torch.nn.Module):
         j = torch.maximum(torch.minimum(obs[..., :3] + ACTION_SCALE * act, self.upper), self.lower)
         ee = tcp(j)
         return torch.cat([ee, ee - obs[..., 12:15]], -1)
+
+
+def predicted_reward(features: torch.Tensor, success_radius: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """The env's reward and goal flag for the step that :class:`ModelFeatures` predicts,
+    collision aside (DESIGN.md §1): ``(+1, 1)`` if ``|ee' - g| < err``, else
+    ``(-|ee' - g|, 0)``. Differentiable in the action outside the goal ball (the distance
+    has a 1e-12 floor under the root so its gradient is finite at 0)."""
+    dist = torch.sqrt((features[..., 3:6] ** 2).sum(-1) + 1e-12)
+    reached = (dist < success_radius).to(features.dtype)
+    return torch.where(reached > 0, torch.ones_like(dist), -dist), reached

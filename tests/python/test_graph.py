@@ -48,6 +48,38 @@ def test_demos_replay_through_f_s_and_rewards_match(strategy):
     assert set(out["source"]) <= {"planned", "raw_segment", "empty"}
 
 
+def test_goal_completion_segments_replay_and_end_at_the_real_goal():
+    eps, _ = rollouts(8, seed=2)
+    for e in eps:  # a goal 7 cm above the middle state: some visited states lie near it
+        e[:, 12:15] = e[len(e) // 2, 3:6] + [0.0, 0.0, 0.07]
+    states, offsets = pack(eps)
+    reached = np.zeros(len(eps), bool)
+    plain = silp.plan_demos_batch(states, offsets, reached=reached)
+    out = silp.plan_demos_batch(states, offsets, reached=reached, finish_radius=0.15)
+    ft = out["finish_transitions"]
+    assert (plain["finish_transitions"] == 0).all() and ft.sum() > 0
+    assert len(out["rew"]) == len(plain["rew"]) + ft.sum()
+    robot, env = silp.Robot(), silp.Env(task=2, seed=0)
+    np.testing.assert_allclose(robot.f_s(out["obs"], out["act"]), out["next_obs"], atol=1e-9)
+    assert np.abs(out["act"]).max() <= 1.0 + 1e-9
+    for e in range(len(eps)):  # each episode: its SILP demo as before, then the segments
+        rows = np.flatnonzero(out["episode"] == e)
+        n_plain = int((plain["episode"] == e).sum())
+        np.testing.assert_array_equal(out["act"][rows[:n_plain]], plain["act"][plain["episode"] == e])
+        seg = rows[n_plain:]
+        assert len(seg) == ft[e]
+        if len(seg):
+            np.testing.assert_array_equal(out["obs"][seg, 12:15], np.broadcast_to(eps[e][0, 12:15], (len(seg), 3)))
+            assert out["done"][seg[-1]] and out["rew"][seg[-1]] == 1.0
+            ends = seg[out["done"][seg]]
+            assert (np.linalg.norm(out["next_obs"][ends, 3:6] - out["next_obs"][ends, 12:15], axis=1) < 0.05).all()
+            env.reset_to(eps[e][0, :3], eps[e][0, 6:12], eps[e][0, 12:15])
+            assert not any(env.collides(s[:3]) for s in out["next_obs"][seg])
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(silp.InvalidConfigError, match="finish_radius"):
+            silp.plan_demos_batch(states, offsets, finish_radius=bad)
+
+
 def test_planner_errors_are_named():
     eps, reached = rollouts(2)
     states, offsets = pack(eps)

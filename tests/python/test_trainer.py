@@ -203,6 +203,44 @@ def test_critic_model_features_equal_the_env_transition():
         np.testing.assert_allclose(f[3:], nxt[3:6] - s[12:15], atol=1e-12)
 
 
+def test_reward_model_critic_starts_from_the_env_reward():
+    """With its MLP's last layer zeroed, the reward-model critic is exactly the env's
+    one-step reward of the f_s transition (non-colliding steps), inside and outside the goal
+    ball, and its action gradient is finite everywhere."""
+    from trainer.model_features import predicted_reward
+    from trainer.networks import Critic
+
+    robot = silp.Robot()
+    env = silp.Env(task=2, seed=5)
+    rng = np.random.default_rng(3)
+    critic = Critic(15, 3, (32, 16), goal_delta=True, reward_model=(0.98, 0.05)).double()
+    with torch.no_grad():
+        critic.q[-1].weight.zero_()
+        critic.q[-1].bias.zero_()
+    obs, act = [], []
+    for ep in range(200):
+        s = env.reset(ep)
+        a = rng.uniform(-1, 1, 3)
+        s[12:15] = np.asarray(robot.f_s(s, a))[3:6] + rng.normal(0, 0.04, 3)  # about half land in the ball
+        obs.append(s)
+        act.append(a)
+    obs, act = np.array(obs), np.array(act)
+    nxt = np.array([robot.f_s(s, a) for s, a in zip(obs, act)])
+    want = silp.compute_reward(nxt[:, 3:6], obs[:, 12:15], {"collided": np.zeros(len(obs), bool)}, 0.05)
+    inside = np.linalg.norm(nxt[:, 3:6] - obs[:, 12:15], axis=1) < 0.05
+    assert 40 < inside.sum() < 160
+    a_t = torch.as_tensor(act).requires_grad_(True)
+    q = critic(torch.as_tensor(obs), a_t)
+    np.testing.assert_allclose(q.detach().numpy(), want, atol=1e-12)
+    r, reached = predicted_reward(critic.features(torch.as_tensor(obs), torch.as_tensor(act)), 0.05)
+    np.testing.assert_array_equal(reached.numpy() > 0, inside)
+    np.testing.assert_allclose(r.numpy(), want, atol=1e-12)
+    q.sum().backward()
+    g = a_t.grad.numpy()
+    assert np.isfinite(g).all()
+    assert (np.abs(g[inside]) == 0).all() and (np.linalg.norm(g[~inside], axis=1) > 0).all()
+
+
 def test_goal_delta_folds_into_the_exported_actor(tmp_path):
     from trainer.agent import Agent
 
@@ -223,13 +261,15 @@ def test_goal_delta_folds_into_the_exported_actor(tmp_path):
 
 
 def test_critic_options_train_end_to_end(tmp_path):
-    train(tmp_path, "--method", "silp", "--critic-model-features", "--critic-layer-norm")
+    train(tmp_path, "--method", "silp", "--critic-model-features", "--critic-layer-norm", "--critic-reward-model")
     run = tmp_path / "task2_sac_silp_s0"
     cfg = json.loads((run / "config.json").read_text())
-    assert cfg["critic_model_features"] and cfg["critic_layer_norm"]
+    assert cfg["critic_model_features"] and cfg["critic_layer_norm"] and cfg["critic_reward_model"]
     assert len(metrics(run)) == 2 and (run / "actor.safetensors").exists()
     with pytest.raises(ConfigError, match="obs_norm"):
         TrainConfig(critic_model_features=True, obs_norm=True, goal_delta=False).validate()
+    with pytest.raises(ConfigError, match="obs_norm"):
+        TrainConfig(critic_reward_model=True, obs_norm=True, goal_delta=False).validate()
 
 
 def test_same_seed_runs_are_identical(tmp_path):

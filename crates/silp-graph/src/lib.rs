@@ -8,6 +8,7 @@
 //! paper's InsertNodes splitting of out-of-range actions. [`plan_demos`] /
 //! [`plan_demos_batch`] do all of it and return flat buffers ([`DemoBatch`]); build a
 //! [`SilpPlanner`] once to plan many episodes.
+//! [`finish_demos`] adds goal-completion segments (ours, off by default).
 //! [`PrmPlanner`] is the classical PRM baseline in joint space, and [`prm_actions`] turns its
 //! path into a scripted expert's actions.
 //!
@@ -36,6 +37,7 @@ mod adjacency;
 mod astar;
 mod demo;
 mod error;
+mod finish;
 mod hindsight;
 mod motion_check;
 mod planner;
@@ -47,6 +49,7 @@ pub use adjacency::{Adjacency, Graph};
 pub use astar::{astar, dijkstra, Path};
 pub use demo::DemoBatch;
 pub use error::{GraphError, Result};
+pub use finish::{finish_demos, FinishConfig, FinishStats, REPEAT_TOLERANCE};
 pub use hindsight::{choose_goal, GoalChoice, HindsightStrategy, STRATEGY_NAMES};
 pub use motion_check::{MotionChecker, DEFAULT_RESOLUTION};
 pub use planner::{

@@ -9,6 +9,7 @@ use silp_kin::{RobotModel, EE, GOAL, OBSTACLE, STATE_DIM};
 
 use crate::demo::DemoBatch;
 use crate::error::{GraphError, Result};
+use crate::finish::{finish_demos, FinishConfig};
 use crate::hindsight::{choose_goal, GoalChoice, HindsightStrategy};
 use crate::motion_check::{MotionChecker, DEFAULT_RESOLUTION};
 use crate::relabel::relabel_path;
@@ -39,6 +40,9 @@ pub struct SilpPlanConfig {
     /// Seed of the `random` strategy; episode `e` of a batch draws from
     /// `ChaCha8(split_seed(seed, e))`, so results do not depend on how episodes are batched.
     pub seed: u64,
+    /// Goal-completion segments after each episode's demo ([`crate::finish_demos`]; ours,
+    /// not the paper's); default off.
+    pub finish: Option<FinishConfig>,
 }
 
 impl Default for SilpPlanConfig {
@@ -51,6 +55,7 @@ impl Default for SilpPlanConfig {
             reward: RewardConfig::default(),
             workspace: WORKSPACE,
             seed: 0,
+            finish: None,
         }
     }
 }
@@ -75,6 +80,9 @@ impl SilpPlanConfig {
         }
         self.reward.validate()?;
         self.workspace.validate_workspace()?;
+        if let Some(f) = &self.finish {
+            f.validate()?;
+        }
         Ok(())
     }
 }
@@ -121,10 +129,12 @@ pub struct EpisodePlan {
     pub edges_checked: usize,
     /// Proximity edges rejected by the check.
     pub edges_rejected: usize,
+    /// Goal-completion transitions emitted after the demo (`finish`; 0 when off).
+    pub finish_transitions: usize,
 }
 
-/// SILP's demonstration planner: a robot model, settings, and (with `check_edges`) the
-/// collision shapes, built once and used for every episode.
+/// SILP's demonstration planner: a robot model, settings, and (with `check_edges` or
+/// `finish`) the collision shapes, built once and used for every episode.
 #[derive(Clone, Debug)]
 pub struct SilpPlanner {
     robot: RobotModel,
@@ -136,7 +146,7 @@ impl SilpPlanner {
     /// A planner for `robot` with `cfg` (validated).
     pub fn new(robot: &RobotModel, cfg: SilpPlanConfig) -> Result<Self> {
         cfg.validate()?;
-        let checker = if cfg.check_edges {
+        let checker = if cfg.check_edges || cfg.finish.is_some() {
             Some(MotionChecker::new(
                 ArmCollision::new(robot)?,
                 cfg.workspace,
@@ -237,7 +247,14 @@ impl SilpPlanner {
         let reached = reached.unwrap_or_else(|| self.cfg.reward.is_success(&ee[n - 1], &real_goal));
         let mut rng = ChaCha8Rng::seed_from_u64(split_seed(self.cfg.seed, episode as u64));
         let choice = choose_goal(self.cfg.strategy, &ee, &real_goal, reached, &mut rng);
-        self.plan_validated(states, rows, &ee, episode, choice, out)
+        let mut plan = self.plan_validated(states, rows.clone(), &ee, episode, choice, out)?;
+        if let (Some(f), Some(c)) = (&self.cfg.finish, &self.checker) {
+            let tag = u32::try_from(episode).unwrap_or(u32::MAX);
+            let span = &states[rows.start * STATE_DIM..rows.end * STATE_DIM];
+            let st = finish_demos(&self.robot, c, span, &ee, f, &self.cfg.reward, tag, out)?;
+            plan.finish_transitions = st.transitions;
+        }
+        Ok(plan)
     }
 
     /// Plans from the start of an already validated episode (rows `rows`, end effectors
@@ -277,12 +294,14 @@ impl SilpPlanner {
             expanded: 0,
             edges_checked: 0,
             edges_rejected: 0,
+            finish_transitions: 0,
         };
         if g == 0 {
             return Ok(plan);
         }
         let roadmap = Roadmap::build(ee, self.cfg.d)?;
-        let path = match &self.checker {
+        let edge_checker = self.checker.as_ref().filter(|_| self.cfg.check_edges);
+        let path = match edge_checker {
             None => roadmap.shortest_path(0, g),
             Some(c) => {
                 let (p, st) = roadmap.shortest_path_checked(0, g, |i, j| {
@@ -301,7 +320,7 @@ impl SilpPlanner {
             .as_ref()
             .map_or_else(|| (0..=g).collect(), |p| p.nodes.clone());
         plan.path_cost = path.as_ref().map_or(raw_cost, |p| p.cost);
-        if self.checker.is_none() {
+        if edge_checker.is_none() {
             plan.expanded = path.as_ref().map_or(0, |p| p.expanded);
         }
         let joints = |i: usize| {

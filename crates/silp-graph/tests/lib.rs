@@ -2,6 +2,7 @@
 // Tests unwrap: a panic is the failure report.
 #![allow(clippy::unwrap_used)]
 mod astar;
+mod finish;
 mod hindsight;
 mod planner;
 mod prm;

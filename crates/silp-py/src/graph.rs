@@ -8,8 +8,8 @@ use pyo3::types::PyDict;
 use silp_env::ArmCollision;
 use silp_env::RewardConfig;
 use silp_graph::{
-    prm_actions, DemoSource, HindsightStrategy, PrmConfig, PrmOutcome, PrmPlanner, SilpPlanConfig,
-    SilpPlanner,
+    prm_actions, DemoSource, FinishConfig, HindsightStrategy, PrmConfig, PrmOutcome, PrmPlanner,
+    SilpPlanConfig, SilpPlanner,
 };
 use silp_kin::{RobotModel, STATE_DIM};
 
@@ -44,16 +44,20 @@ fn source_name(s: DemoSource) -> &'static str {
 ///     edge_resolution: joint-space resolution of that check (rad).
 ///     success_radius: goal tolerance of the relabelled rewards (m).
 ///     seed: seed of the "random" strategy.
+///     finish_radius: goal-completion segments (ours, not the paper's): from every visited
+///         state within this distance (m) of the real goal, the collision-checked straight
+///         joint-space move into it, appended after the episode's demo; 0 turns them off.
+///     finish_max_actions: longest goal-completion segment, in actions.
 ///
 /// Returns:
 ///     dict of arrays: obs (N, 15), act (N, 3), rew (N,), next_obs (N, 15), done (N,),
 ///     episode (N,) uint32; and per episode: goal_index (E,), relabelled (E,), source (list
-///     of "planned" / "raw_segment" / "empty"), path_len (E,).
+///     of "planned" / "raw_segment" / "empty"), path_len (E,), finish_transitions (E,).
 ///
 /// Raises:
 ///     ShapeError, NonFiniteError, UnknownNameError, InvalidConfigError, InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=0.05, seed=0))]
+#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=0.05, seed=0, finish_radius=0.0, finish_max_actions=4))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan_demos_batch<'py>(
     py: Python<'py>,
@@ -66,6 +70,8 @@ pub fn plan_demos_batch<'py>(
     edge_resolution: f64,
     success_radius: f64,
     seed: u64,
+    finish_radius: f64,
+    finish_max_actions: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let strategy: HindsightStrategy = strategy.parse().map_err(graph_err)?;
     let s = as_f64(states, "states")?;
@@ -100,6 +106,10 @@ pub fn plan_demos_batch<'py>(
             ..RewardConfig::default()
         },
         seed,
+        finish: (finish_radius != 0.0).then_some(FinishConfig {
+            radius: finish_radius,
+            max_actions: finish_max_actions,
+        }),
         ..SilpPlanConfig::default()
     };
     let planner = SilpPlanner::new(default_robot(), cfg).map_err(graph_err)?;
@@ -134,6 +144,13 @@ pub fn plan_demos_batch<'py>(
     out.set_item(
         "path_len",
         PyArray1::from_vec(py, plans.iter().map(|p| p.path.len() as i64).collect()),
+    )?;
+    out.set_item(
+        "finish_transitions",
+        PyArray1::from_vec(
+            py,
+            plans.iter().map(|p| p.finish_transitions as i64).collect(),
+        ),
     )?;
     out.set_item(
         "source",
