@@ -110,10 +110,11 @@ class TrainConfig:
     """SILP hindsight goal when the real goal was missed: final, closest or random."""
     silp_check_edges: bool = False
     """SILP+: collision-check roadmap edges along a joint-space interpolation."""
-    silp_finish_radius: float = 0.0
-    """Goal-completion demos (ours, not the paper's): from every visited state within this
-    distance (m) of the real goal, the planned, collision-checked straight joint move into
-    it joins the demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
+    silp_finish_radius: float = 0.15
+    """Goal-completion demos (ours, not the paper's; on by default since session 4,
+    REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
+    the real goal, the planned, collision-checked straight joint move into it joins the
+    demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
     bc_demos: int = 10_000
     """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
     bc_policies: tuple[str, ...] = ()
