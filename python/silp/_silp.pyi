@@ -44,6 +44,8 @@ def plan_demos_batch(
     edge_resolution: float = 0.02,
     success_radius: float = 0.05,
     seed: int = 0,
+    finish_radius: float = 0.0,
+    finish_max_actions: int = 4,
 ) -> dict[str, Any]:
     """Plans SILP demonstrations (paper Alg. 1) for a batch of episodes in one call."""
 
