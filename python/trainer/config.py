@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -168,8 +169,8 @@ class TrainConfig:
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
             if getattr(self, f) < 1:
                 raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")
-        if not self.silp_finish_radius >= 0:
-            raise ConfigError(f"silp_finish_radius must be >= 0 (0 is off), got {self.silp_finish_radius}")
+        if not (math.isfinite(self.silp_finish_radius) and self.silp_finish_radius >= 0):
+            raise ConfigError(f"silp_finish_radius must be finite and >= 0 (0 is off), got {self.silp_finish_radius}")
         if self.updates_per_epoch < 0 or self.random_epochs < 0:
             raise ConfigError("updates_per_epoch and random_epochs must be >= 0")
         if self.method in ("silp", "bc") and not 0 < self.demo_batch < self.batch_size:

@@ -270,6 +270,9 @@ def test_critic_options_train_end_to_end(tmp_path):
         TrainConfig(critic_model_features=True, obs_norm=True, goal_delta=False).validate()
     with pytest.raises(ConfigError, match="obs_norm"):
         TrainConfig(critic_reward_model=True, obs_norm=True, goal_delta=False).validate()
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ConfigError, match="silp_finish_radius"):
+            TrainConfig(silp_finish_radius=bad).validate()
 
 
 def test_same_seed_runs_are_identical(tmp_path):

@@ -1,6 +1,7 @@
 use silp_env::{distance, Aabb, ArmCollision, RewardConfig, WORKSPACE};
 use silp_graph::{
-    finish_demos, plan_demos, DemoBatch, FinishConfig, GraphError, MotionChecker, SilpPlanConfig,
+    finish_demos, plan_demos, DemoBatch, FinishConfig, FinishStats, GraphError, MotionChecker,
+    SilpPlanConfig,
 };
 use silp_kin::{RobotModel, ACTION_SCALE, STATE_DIM};
 
@@ -14,6 +15,23 @@ fn ees(robot: &RobotModel, rows: &[f64]) -> Vec<[f64; 3]> {
     rows.chunks_exact(STATE_DIM)
         .map(|s| robot.tcp_position(&[s[0], s[1], s[2]]))
         .collect()
+}
+
+/// [`finish_demos`] on the episode `rows` with the default robot, checker and reward.
+fn finish(rows: &[f64], cfg: &FinishConfig, tag: u32, out: &mut DemoBatch) -> FinishStats {
+    let robot = RobotModel::default();
+    let c = checker(&robot);
+    finish_demos(
+        &robot,
+        &c,
+        rows,
+        &ees(&robot, rows),
+        cfg,
+        &RewardConfig::default(),
+        tag,
+        out,
+    )
+    .unwrap()
 }
 
 /// Every segment replays through f_s from a visited state, keeps the real goal, stays
@@ -97,8 +115,6 @@ fn finish_segments_from_real_episodes_replay_and_reach_the_real_goal() {
 #[test]
 fn finish_respects_reach_repeats_and_the_obstacle() {
     let robot = RobotModel::default();
-    let reward = RewardConfig::default();
-    let c = checker(&robot);
     let q_goal = [2.8, -1.2, 1.4];
     let goal = robot.tcp_position(&q_goal);
     // One action away (0.12 rad on the shoulder lift, 7.5 cm), repeated five times: one
@@ -107,17 +123,7 @@ fn finish_respects_reach_repeats_and_the_obstacle() {
     assert!(distance(&robot.tcp_position(&near), &goal) < 0.15);
     let ep = states(&robot, &[near; 5], FAR_BOX, goal);
     let mut out = DemoBatch::new();
-    let st = finish_demos(
-        &robot,
-        &c,
-        &ep,
-        &ees(&robot, &ep),
-        &FinishConfig::default(),
-        &reward,
-        7,
-        &mut out,
-    )
-    .unwrap();
+    let st = finish(&ep, &FinishConfig::default(), 7, &mut out);
     assert_eq!((st.candidates, st.segments, st.transitions), (1, 1, 1));
     assert_eq!(out.episode[0], 7);
     assert!(out.dones[0] && out.rewards[0] == 1.0);
@@ -131,29 +137,9 @@ fn finish_respects_reach_repeats_and_the_obstacle() {
         ..FinishConfig::default()
     };
     let mut out2 = DemoBatch::new();
-    let st2 = finish_demos(
-        &robot,
-        &c,
-        &ep2,
-        &ees(&robot, &ep2),
-        &short,
-        &reward,
-        0,
-        &mut out2,
-    )
-    .unwrap();
+    let st2 = finish(&ep2, &short, 0, &mut out2);
     assert_eq!((st2.candidates, st2.segments, out2.len()), (1, 0, 0));
-    let st3 = finish_demos(
-        &robot,
-        &c,
-        &ep2,
-        &ees(&robot, &ep2),
-        &FinishConfig::default(),
-        &reward,
-        0,
-        &mut out2,
-    )
-    .unwrap();
+    let st3 = finish(&ep2, &FinishConfig::default(), 0, &mut out2);
     assert_eq!(st3.segments, 1);
     assert!(st3.transitions >= 1 && out2.dones[out2.len() - 1]);
     // A box around the goal itself: no goal configuration is free, nothing is emitted.
@@ -167,34 +153,14 @@ fn finish_respects_reach_repeats_and_the_obstacle() {
     ];
     let ep4 = states(&robot, &[far], boxed, goal);
     let mut out4 = DemoBatch::new();
-    let st4 = finish_demos(
-        &robot,
-        &c,
-        &ep4,
-        &ees(&robot, &ep4),
-        &FinishConfig::default(),
-        &reward,
-        0,
-        &mut out4,
-    )
-    .unwrap();
+    let st4 = finish(&ep4, &FinishConfig::default(), 0, &mut out4);
     assert_eq!((st4.segments, out4.len()), (0, 0));
     // States outside the radius are not candidates.
     let tight = FinishConfig {
         radius: 0.01,
         ..FinishConfig::default()
     };
-    let st5 = finish_demos(
-        &robot,
-        &c,
-        &ep2,
-        &ees(&robot, &ep2),
-        &tight,
-        &reward,
-        0,
-        &mut out4,
-    )
-    .unwrap();
+    let st5 = finish(&ep2, &tight, 0, &mut out4);
     assert_eq!(st5.candidates, 0);
 }
 
