@@ -5,8 +5,8 @@ Compare with Stable-Baselines3 on the same machine and core:
     python shared/anchors/bench_sb3.py sac 1 --warm 1200 --window 2000              (SAC [256,256])
     python shared/anchors/bench_sb3.py ddpg 1 --arch 400,300 --warm 1200 --window 2000
 
-Usage: python benches/bench_updates.py [--n 600] [--reps 3]
-Prints one JSON line per (algo, hidden, method).
+Usage: python benches/bench_updates.py [--n 600] [--reps 3] [--precisions fp32,bf16] [--only sac-256]
+Prints one JSON line per (algo, hidden, method, matmul precision).
 """
 
 from __future__ import annotations
@@ -29,11 +29,11 @@ def filled(n: int, rng: np.random.Generator) -> ReplayBuffer:
     return b
 
 
-def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int) -> dict:
+def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, precision: str) -> dict:
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    cfg = TrainConfig(algo=algo, hidden=hidden, method=method)
+    cfg = TrainConfig(algo=algo, hidden=hidden, method=method, matmul_precision=precision)
     agent = Agent(cfg, torch.device("cpu"))
     buf, demos = filled(100_000, rng), filled(10_000, rng)
     n_demo = cfg.demo_batch if method == "silp" else 0
@@ -54,7 +54,7 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int) -> d
         rates.append(n / (time.perf_counter() - t0))
         cpu.append(n / (time.process_time() - c0))
     return {
-        "algo": algo, "hidden": list(hidden), "method": method, "updates_per_s": float(np.median(rates)),
+        "algo": algo, "hidden": list(hidden), "method": method, "precision": precision, "updates_per_s": float(np.median(rates)),
         "updates_per_cpu_s": float(np.median(cpu)), "reps": rates,
     }
 
@@ -63,10 +63,19 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--n", type=int, default=600)
     p.add_argument("--reps", type=int, default=3)
+    p.add_argument("--precisions", default="fp32", help="comma list of fp32, bf16 (TrainConfig.matmul_precision)")
+    p.add_argument("--only", default="", help="comma list of algo-net keys, e.g. sac-256,sac-paper (default: all)")
     a = p.parse_args()
-    for algo, hidden in (("sac", (256, 256)), ("ddpg", (400, 300)), ("sac", (512, 256, 64)), ("ddpg", (512, 256, 64))):
+    nets = {"sac-256": ("sac", (256, 256)), "ddpg-400": ("ddpg", (400, 300)), "sac-paper": ("sac", (512, 256, 64)), "ddpg-paper": ("ddpg", (512, 256, 64))}
+    keys = a.only.split(",") if a.only else list(nets)
+    for key in keys:
+        if key not in nets:
+            raise SystemExit(f"unknown --only key {key!r}; valid: {', '.join(nets)}")
+    for key in keys:
+        algo, hidden = nets[key]
         for method in ("baseline", "silp"):
-            print(json.dumps(run(algo, hidden, method, a.n, a.reps)), flush=True)
+            for precision in a.precisions.split(","):
+                print(json.dumps(run(algo, hidden, method, a.n, a.reps, precision)), flush=True)
 
 
 if __name__ == "__main__":

@@ -44,9 +44,9 @@ def bc_loss(pi_demo: torch.Tensor, a_demo: torch.Tensor, q_filter: torch.Tensor)
 
 
 def polyak(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """``t <- t + tau (s - t)`` for every parameter, in one fused multi-tensor kernel."""
     with torch.no_grad():
-        for t, s in zip(target.parameters(), source.parameters()):
-            t.mul_(1 - tau).add_(s, alpha=tau)
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
 class Agent:
@@ -55,16 +55,18 @@ class Agent:
     def __init__(self, cfg: TrainConfig, device: torch.device) -> None:
         self.cfg, self.device = cfg, device
         self.sac = cfg.algo == "sac"
-        self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta).to(device)
+        bf16 = cfg.matmul_precision == "bf16"
+        self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta, bf16=bf16).to(device)
         reward_model = (cfg.gamma, cfg.success_radius) if cfg.critic_reward_model else None
         self.critics = nn.ModuleList([
-            Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features, cfg.goal_delta, reward_model)
+            Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features, cfg.goal_delta, reward_model, bf16)
             for _ in range(2 if self.sac else 1)
         ]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
+        self.actor_params = list(self.actor.parameters())
+        self.actor_opt = torch.optim.Adam(self.actor_params, lr=cfg.actor_lr, fused=True)
         self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.critic_lr, fused=True)
         self.log_alpha = torch.zeros(1, device=device, requires_grad=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
@@ -111,8 +113,6 @@ class Agent:
         self.critic_opt.step()
 
         metrics = {"losses/critic": critic_loss.detach().item()}
-        for p in self.critics.parameters():
-            p.requires_grad_(False)
         if self.sac:
             a, logp, a_det = self.actor.sample(b.obs)
             j = alpha * logp - self.q_min(self.critics, b.obs, a)
@@ -133,10 +133,9 @@ class Agent:
         else:
             actor_loss = j.mean()
         self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward()
+        # Gradients for the actor only: autograd skips the critics' weight gradients.
+        actor_loss.backward(inputs=self.actor_params)
         self.actor_opt.step()
-        for p in self.critics.parameters():
-            p.requires_grad_(True)
         metrics["losses/actor"] = actor_loss.detach().item()
 
         if self.sac:

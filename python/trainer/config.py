@@ -12,12 +12,13 @@ from pathlib import Path
 ALGOS = ("sac", "ddpg")
 METHODS = ("baseline", "her", "silp", "bc")
 HINDSIGHT = ("final", "closest", "random")
+PRECISIONS = ("fp32", "bf16")
 
 
 LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
-    "silp_finish_radius": 0.0,
+    "silp_finish_radius": 0.0, "matmul_precision": "fp32",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -93,6 +94,10 @@ class TrainConfig:
     """Write each critic as ``Q = r^ + gamma (1 - d^) c + d^ e`` with the reward r^ and goal
     flag d^ that f_s predicts for the step and (c, e) the MLP's two outputs
     (trainer/networks.py, Critic; ours). Needs raw observations: not with obs_norm."""
+    matmul_precision: str = "fp32"
+    """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
+    bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
+    float32; ours). 1.3-1.6x more updates/s on CPUs with AVX512-BF16 (BENCHMARKS.md)."""
     random_epochs: int = 50
     """m: epochs of uniformly random valid actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
     ddpg_noise: float = 0.1
@@ -166,6 +171,8 @@ class TrainConfig:
             raise ConfigError(f"unknown task {self.task!r}; valid: 1, 2, 3")
         if self.silp_strategy not in HINDSIGHT:
             raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
+        if self.matmul_precision not in PRECISIONS:
+            raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
             if getattr(self, f) < 1:
                 raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")

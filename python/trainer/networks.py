@@ -12,13 +12,29 @@ from trainer.model_features import FEATURES, ModelFeatures, predicted_reward
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 
 
-def mlp(sizes: list[int], layer_norm: bool = False) -> nn.Sequential:
+class BF16Linear(nn.Linear):
+    """A Linear whose matrix product runs in bfloat16: weights, bias and gradients stay
+    float32 (the optimiser sees float32), input and output are float32, only the GEMM's
+    operands are rounded to bfloat16 (8-bit mantissa; products accumulate in float32 inside
+    oneDNN). On CPUs with AVX512-BF16 or AMX the product runs 2-2.5x faster than in float32.
+    Its state dict is a plain Linear's, so exported actors keep their format."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        bf = torch.bfloat16
+        return nn.functional.linear(x.to(bf), self.weight.to(bf), self.bias.to(bf)).float()
+
+
+def mlp(sizes: list[int], layer_norm: bool = False, bf16: bool = False, bf16_last: bool = False) -> nn.Sequential:
     """Linear layers with ReLU between them; ``layer_norm`` puts a LayerNorm (Ba et al.
     2016) before each ReLU, as in the critics of RLPD (Ball et al. 2023) and BRO (Nauman et
-    al. 2024)."""
+    al. 2024). ``bf16`` makes the hidden-to-hidden layers :class:`BF16Linear`: not the
+    first (it reads the raw state, whose positions need float32's resolution) and not the
+    last unless ``bf16_last`` (a Q-value of -25 has a bfloat16 step of 0.125)."""
     layers: list[nn.Module] = []
-    for i in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+    n = len(sizes) - 1
+    for i in range(n):
+        low = bf16 and i > 0 and (i < n - 1 or bf16_last)
+        layers.append((BF16Linear if low else nn.Linear)(sizes[i], sizes[i + 1]))
         if i < len(sizes) - 2:
             if layer_norm:
                 layers.append(nn.LayerNorm(sizes[i + 1]))
@@ -59,11 +75,13 @@ class Actor(nn.Module):
     deterministic action ``tanh(mu(s))`` in both cases; that is what evaluation, the BC
     target of SAC and the exported policy use."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], stochastic: bool, goal_delta: bool = False) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], stochastic: bool, goal_delta: bool = False, bf16: bool = False,
+    ) -> None:
         super().__init__()
         self.stochastic = stochastic
         self.pre = GoalDelta() if goal_delta else nn.Identity()
-        self.body = mlp([obs_dim + (3 if goal_delta else 0), *hidden])
+        self.body = mlp([obs_dim + (3 if goal_delta else 0), *hidden], bf16=bf16, bf16_last=True)
         self.body.append(nn.ReLU())
         self.mu = nn.Linear(hidden[-1], act_dim)
         self.log_std = nn.Linear(hidden[-1], act_dim) if stochastic else None
@@ -104,7 +122,7 @@ class Critic(nn.Module):
 
     def __init__(
         self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], layer_norm: bool = False, model_features: bool = False,
-        goal_delta: bool = False, reward_model: tuple[float, float] | None = None,
+        goal_delta: bool = False, reward_model: tuple[float, float] | None = None, bf16: bool = False,
     ) -> None:
         super().__init__()
         self.feed_features = model_features
@@ -112,7 +130,7 @@ class Critic(nn.Module):
         self.reward_model = reward_model
         self.pre = GoalDelta() if goal_delta else nn.Identity()
         extra = (FEATURES if model_features else 0) + (3 if goal_delta else 0)
-        self.q = mlp([obs_dim + act_dim + extra, *hidden, 2 if reward_model else 1], layer_norm)
+        self.q = mlp([obs_dim + act_dim + extra, *hidden, 2 if reward_model else 1], layer_norm, bf16=bf16)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         feats = self.features(obs, act) if self.features is not None else None

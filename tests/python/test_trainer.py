@@ -275,6 +275,39 @@ def test_critic_options_train_end_to_end(tmp_path):
             TrainConfig(silp_finish_radius=bad).validate()
 
 
+def test_bf16_layers_round_only_the_hidden_products(tmp_path):
+    from trainer.agent import Agent
+    from trainer.networks import BF16Linear
+
+    torch.manual_seed(0)
+    lin = torch.nn.Linear(64, 32)
+    low = BF16Linear(64, 32)
+    low.load_state_dict(lin.state_dict())
+    x = torch.randn(256, 64, requires_grad=True)
+    y, y_low = lin(x), low(x)
+    assert y_low.dtype == torch.float32
+    err = ((y_low - y).abs().max() / y.abs().max()).item()
+    assert 1e-5 < err < 2e-2  # rounded (not float32), but only to bfloat16's 8-bit mantissa
+    y_low.sum().backward()
+    assert low.weight.grad.dtype == torch.float32 and x.grad is not None
+    g = torch.autograd.grad(lin(x.detach()).sum(), lin.weight)[0]
+    assert ((low.weight.grad - g).abs().max() / g.abs().max()).item() < 2e-2
+
+    agent = Agent(TrainConfig(matmul_precision="bf16", hidden=(32, 16, 8)), torch.device("cpu"))
+    kinds = [type(m) for m in agent.critics[0].q if isinstance(m, torch.nn.Linear)]
+    assert kinds == [torch.nn.Linear, BF16Linear, BF16Linear, torch.nn.Linear]  # first and Q output stay float32
+    kinds = [type(m) for m in agent.actor.body if isinstance(m, torch.nn.Linear)]
+    assert kinds == [torch.nn.Linear, BF16Linear, BF16Linear] and type(agent.actor.mu) is torch.nn.Linear
+    train(tmp_path, "--method", "silp", "--matmul-precision", "bf16")
+    run = tmp_path / "task2_sac_silp_s0"
+    assert json.loads((run / "config.json").read_text())["matmul_precision"] == "bf16"
+    obs = silp.Env(task=2, seed=0).reset(3)
+    a = silp.NativePolicy(run / "actor.safetensors").act(obs)  # the export is a plain float32 actor
+    assert np.isfinite(a).all() and np.abs(a).max() <= 1
+    with pytest.raises(ConfigError, match="fp32, bf16"):
+        TrainConfig(matmul_precision="fp16").validate()
+
+
 def test_same_seed_runs_are_identical(tmp_path):
     train(tmp_path / "a", "--method", "silp")
     train(tmp_path / "b", "--method", "silp")
