@@ -18,7 +18,7 @@ PRECISIONS = ("fp32", "bf16")
 LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
-    "silp_finish_radius": 0.0, "matmul_precision": "fp32",
+    "silp_finish_radius": 0.0, "matmul_precision": "fp32", "silp_finish_unfiltered": False,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -121,6 +121,12 @@ class TrainConfig:
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
     the real goal, the planned, collision-checked straight joint move into it joins the
     demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
+    silp_finish_unfiltered: bool = False
+    """Let the goal-completion rows pass the Q-filter (ours). Their action is a collision-
+    checked move that ends in the goal, so its return is known and near the best possible;
+    the filter exists to stop cloning demos worse than the policy, and where a policy stalls
+    a few cm short the critic rates standing still above the move that finishes (benches/
+    stall_probe.py), so the filter drops exactly the rows meant for those states."""
     bc_demos: int = 10_000
     """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
     bc_policies: tuple[str, ...] = ()

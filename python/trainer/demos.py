@@ -15,7 +15,9 @@ from trainer.rollout import Episodes, run_episodes
 def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarray, ...]:
     """Plans one demo per episode on its visited states (paper Alg. 1) in one native call.
 
-    Returns (obs, act, rew, next_obs, done) rows of all demos, in episode order.
+    Returns (obs, act, rew, next_obs, done, verified) rows of all demos, in episode order;
+    ``verified`` marks the goal-completion rows when ``cfg.silp_finish_unfiltered`` (the
+    Q-filter passes them), else it is all False.
     """
     states = [e.visited_states(i) for i in range(len(e.length))]
     offsets = np.cumsum([0] + [len(s) for s in states]).astype(np.int64)
@@ -25,7 +27,18 @@ def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarra
         check_edges=cfg.silp_check_edges, success_radius=cfg.success_radius, seed=seed,
         finish_radius=cfg.silp_finish_radius,
     )
-    return out["obs"], out["act"], out["rew"], out["next_obs"], out["done"].astype(np.float64)
+    verified = finish_rows(out["episode"], out["finish_transitions"]) if cfg.silp_finish_unfiltered else np.zeros(len(out["obs"]), bool)
+    return out["obs"], out["act"], out["rew"], out["next_obs"], out["done"].astype(np.float64), verified
+
+
+def finish_rows(episode: np.ndarray, finish_transitions: np.ndarray) -> np.ndarray:
+    """Which rows of ``plan_demos_batch``'s output are goal-completion rows: rows come grouped
+    by episode, and each episode's ``finish_transitions[e]`` of them come last."""
+    counts = np.bincount(episode, minlength=len(finish_transitions))
+    ends = np.cumsum(counts)
+    ep = episode.astype(np.int64)
+    from_end = ends[ep] - 1 - np.arange(len(episode))
+    return from_end < np.asarray(finish_transitions)[ep]
 
 
 def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:

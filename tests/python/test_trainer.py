@@ -94,6 +94,36 @@ def test_q_filter_off_clones_every_demo_row(tmp_path):
     assert rates[False] == 1.0 and 0.0 <= rates[True] <= 1.0
 
 
+def test_finish_rows_are_the_goal_completion_rows_and_pass_the_q_filter(tmp_path):
+    from trainer.demos import finish_rows
+
+    # The mask from plan_demos_batch's layout: episode e's last finish_transitions[e] rows.
+    episode = np.array([0, 0, 0, 1, 1, 2, 2, 2, 2], np.uint32)
+    np.testing.assert_array_equal(finish_rows(episode, np.array([1, 0, 3])), [0, 0, 1, 0, 0, 0, 1, 1, 1])
+    assert not finish_rows(np.array([], np.uint32), np.array([0, 0])).any()
+
+    cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path, progress=False, random_epochs=0, silp_finish_unfiltered=True)
+    t = Trainer(cfg)
+    t.collect()
+    n = len(t.demos)
+    ver = t.demos.verified[:n] > 0
+    # Exactly the segments' rows: each starts within the finish radius and ends in the goal.
+    goal_d = np.linalg.norm(t.demos.obs[:n, 3:6] - t.demos.obs[:n, 12:15], axis=1)
+    assert ver.any() and (goal_d[ver] < cfg.silp_finish_radius + 1e-6).all()
+    assert (t.demos.done[:n][ver].sum() >= 1) and (t.demos.rew[:n][ver & (t.demos.done[:n] > 0)] == 1.0).all()
+    # The Q-filter passes verified rows whatever the critic says, and only those.
+    rng = np.random.default_rng(0)
+    b = t.demos.sample(rng, 64)
+    for flag in (1.0, 0.0):
+        b = b._replace(verified=np.full(64, flag, np.float32))
+        rate = t.agent.update(b, n_demo=64)["charts/q_filter_rate"]
+        assert rate == 1.0 if flag else rate < 1.0
+    # Off (the default), no row is marked.
+    t2 = Trainer(TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / "off", progress=False, random_epochs=0))
+    t2.collect()
+    assert len(t2.demos) == n and not t2.demos.verified[:n].any()
+
+
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
     cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)
