@@ -4,7 +4,8 @@ after Nair et al. 2018).
 Actor loss with demonstrations (methods silp and bc's fine-tuning):
 ``lambda1 * sum_i J_i + lambda2 * sum_{demo rows} Qf_i * ||pi(s_i) - a_i||^2``, where
 ``J_i = -Q(s_i, pi(s_i))`` (DDPG) or ``alpha * log pi(a~|s_i) - min Q(s_i, a~)`` (SAC),
-``Qf_i = 1[Q(s_i, a_i) > Q(s_i, pi(s_i))]`` (1 on verified rows, Batch.verified) and, for SAC, ``pi(s)`` in the BC and filter terms
+``Qf_i = 1[Q(s_i, a_i) > Q(s_i, pi(s_i))]`` (with ``q_filter_return``: ``max(Q(s_i, a_i), G_i)``
+on the left, G_i the known return of the demo's path, Batch.demo_return) and, for SAC, ``pi(s)`` in the BC and filter terms
 is the deterministic action ``tanh(mu(s))``. lambda1 = 0.004 ~ 1/256 and lambda2 = 0.03125 =
 1/32 make the sums act like means (DESIGN.md). Without demonstrations the actor loss is the
 usual mean of ``J_i``.
@@ -32,7 +33,7 @@ class TensorBatch(NamedTuple):
     next_obs: torch.Tensor
     done: torch.Tensor
     steps: torch.Tensor
-    verified: torch.Tensor
+    demo_return: torch.Tensor
 
 
 def to_tensors(b: Batch, device: torch.device) -> TensorBatch:
@@ -124,8 +125,8 @@ class Agent:
             obs_d, act_d, pi_d = b.obs[-n_demo:], b.act[-n_demo:], a_det[-n_demo:]
             with torch.no_grad():
                 if cfg.q_filter:
-                    q_filter = (self.q_min(self.critics, obs_d, act_d) > self.q_min(self.critics, obs_d, pi_d)).float()
-                    q_filter = torch.maximum(q_filter, b.verified[-n_demo:])
+                    q_demo = torch.maximum(self.q_min(self.critics, obs_d, act_d), b.demo_return[-n_demo:])
+                    q_filter = (q_demo > self.q_min(self.critics, obs_d, pi_d)).float()
                 else:
                     q_filter = torch.ones(n_demo, device=self.device)
             bc = bc_loss(pi_d, act_d, q_filter)

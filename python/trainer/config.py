@@ -13,12 +13,13 @@ ALGOS = ("sac", "ddpg")
 METHODS = ("baseline", "her", "silp", "bc")
 HINDSIGHT = ("final", "closest", "random")
 PRECISIONS = ("fp32", "bf16")
+FILTER_RETURNS = ("off", "finish", "all")
 
 
 LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
-    "silp_finish_radius": 0.0, "matmul_precision": "fp32", "silp_finish_unfiltered": False,
+    "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -62,6 +63,14 @@ class TrainConfig:
     q_filter: bool = True
     """Apply the BC loss only where Q(s, a_demo) > Q(s, pi(s)) (paper Eq. 4); off, every demo
     row is cloned (an ablation, ours)."""
+    q_filter_return: str = "off"
+    """Left side of the Q-filter on demo rows: ``off``, the critic's Q(s, a_demo) (paper
+    Eq. 4); ``finish``, ``max(Q(s, a_demo), G)`` on the goal-completion rows, G the known
+    discounted return of the rest of the row's path into the goal (env rewards of
+    collision-checked model moves); ``all``, the same on every demo row (SILP's paths too,
+    whose edges are assumed free as in the paper). G is what the demo truly achieves from s,
+    so ``Q*(s, a_demo) >= G`` where the path is free; like self-imitation learning (Oh et al.
+    2018), which clones where the observed return beats the value estimate (ours)."""
     gamma: float = 0.98
     """Discount (IJCNN 2020)."""
     n_step: int = 1
@@ -121,12 +130,6 @@ class TrainConfig:
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
     the real goal, the planned, collision-checked straight joint move into it joins the
     demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
-    silp_finish_unfiltered: bool = False
-    """Let the goal-completion rows pass the Q-filter (ours). Their action is a collision-
-    checked move that ends in the goal, so its return is known and near the best possible;
-    the filter exists to stop cloning demos worse than the policy, and where a policy stalls
-    a few cm short the critic rates standing still above the move that finishes (benches/
-    stall_probe.py), so the filter drops exactly the rows meant for those states."""
     bc_demos: int = 10_000
     """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
     bc_policies: tuple[str, ...] = ()
@@ -177,6 +180,8 @@ class TrainConfig:
             raise ConfigError(f"unknown task {self.task!r}; valid: 1, 2, 3")
         if self.silp_strategy not in HINDSIGHT:
             raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
+        if self.q_filter_return not in FILTER_RETURNS:
+            raise ConfigError(f"unknown q_filter_return {self.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):

@@ -15,9 +15,9 @@ from trainer.rollout import Episodes, run_episodes
 def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarray, ...]:
     """Plans one demo per episode on its visited states (paper Alg. 1) in one native call.
 
-    Returns (obs, act, rew, next_obs, done, verified) rows of all demos, in episode order;
-    ``verified`` marks the goal-completion rows when ``cfg.silp_finish_unfiltered`` (the
-    Q-filter passes them), else it is all False.
+    Returns (obs, act, rew, next_obs, done, demo_return) rows of all demos, in episode
+    order; ``demo_return`` is :func:`path_returns` on the rows ``cfg.q_filter_return`` names
+    ("finish": the goal-completion rows, "all": every row), -inf elsewhere.
     """
     states = [e.visited_states(i) for i in range(len(e.length))]
     offsets = np.cumsum([0] + [len(s) for s in states]).astype(np.int64)
@@ -27,8 +27,13 @@ def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarra
         check_edges=cfg.silp_check_edges, success_radius=cfg.success_radius, seed=seed,
         finish_radius=cfg.silp_finish_radius,
     )
-    verified = finish_rows(out["episode"], out["finish_transitions"]) if cfg.silp_finish_unfiltered else np.zeros(len(out["obs"]), bool)
-    return out["obs"], out["act"], out["rew"], out["next_obs"], out["done"].astype(np.float64), verified
+    done = out["done"].astype(np.float64)
+    g = np.full(len(done), -np.inf)
+    if cfg.q_filter_return != "off":
+        g = path_returns(out["rew"], done, out["obs"], out["next_obs"], out["episode"], cfg.gamma)
+        if cfg.q_filter_return == "finish":
+            g[~finish_rows(out["episode"], out["finish_transitions"])] = -np.inf
+    return out["obs"], out["act"], out["rew"], out["next_obs"], done, g
 
 
 def finish_rows(episode: np.ndarray, finish_transitions: np.ndarray) -> np.ndarray:
@@ -39,6 +44,24 @@ def finish_rows(episode: np.ndarray, finish_transitions: np.ndarray) -> np.ndarr
     ep = episode.astype(np.int64)
     from_end = ends[ep] - 1 - np.arange(len(episode))
     return from_end < np.asarray(finish_transitions)[ep]
+
+
+def path_returns(rew: np.ndarray, done: np.ndarray, obs: np.ndarray, next_obs: np.ndarray, episode: np.ndarray, gamma: float) -> np.ndarray:
+    """Per row, the discounted return ``sum_k gamma^k r_{i+k}`` of the rest of its path, up
+    to and including the row that reaches the goal (``done``). A path is a run of rows of
+    one episode, each starting where the one before ended, up to a done row; rows of a run
+    that ends without one (what follows is unknown) get -inf."""
+    g = np.full(len(rew), -np.inf)
+    acc = -np.inf
+    for i in range(len(rew) - 1, -1, -1):
+        if done[i] > 0:
+            acc = float(rew[i])
+        elif i + 1 < len(rew) and episode[i + 1] == episode[i] and np.array_equal(next_obs[i], obs[i + 1]):
+            acc = float(rew[i]) + gamma * acc
+        else:
+            acc = -np.inf
+        g[i] = acc
+    return g
 
 
 def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:

@@ -27,8 +27,8 @@ EE, GOAL = slice(3, 6), slice(12, 15)
 class Batch(NamedTuple):
     """A batch of transitions, float32 numpy arrays (done is 1.0 where the goal was reached;
     steps is the number m of rewards summed into rew, so the target discounts by gamma^m;
-    verified is 1.0 on demo rows whose action a collision-checked model move showed to lead
-    into the goal, which the Q-filter then passes: option ``silp_finish_unfiltered``)."""
+    demo_return is the discounted return of the rest of a demo row's path, which ends in
+    the goal, where it is known and used (option ``q_filter_return``), else -inf)."""
 
     obs: np.ndarray
     act: np.ndarray
@@ -36,7 +36,7 @@ class Batch(NamedTuple):
     next_obs: np.ndarray
     done: np.ndarray
     steps: np.ndarray
-    verified: np.ndarray
+    demo_return: np.ndarray
 
     @staticmethod
     def cat(a: "Batch", b: "Batch") -> "Batch":
@@ -46,7 +46,7 @@ class Batch(NamedTuple):
 class ReplayBuffer:
     """Ring buffer of transitions; ``n_step > 1`` stores n-step transitions (needs ``gamma``)."""
 
-    FIELDS = ("obs", "act", "rew", "next_obs", "done", "collided", "ep_left", "steps", "verified")
+    FIELDS = ("obs", "act", "rew", "next_obs", "done", "collided", "ep_left", "steps", "demo_return")
 
     def __init__(self, capacity: int, n_step: int = 1, gamma: float | None = None) -> None:
         if n_step < 1:
@@ -62,16 +62,16 @@ class ReplayBuffer:
         self.collided = np.zeros(capacity, bool)
         self.ep_left = np.zeros(capacity, np.int64)  # rows of the same episode after this one
         self.steps = np.ones(capacity, np.float32)  # rewards summed into rew (n-step)
-        self.verified = np.zeros(capacity, np.float32)  # see Batch.verified
+        self.demo_return = np.full(capacity, -np.inf, np.float32)  # see Batch.demo_return
         self.count = 0  # transitions ever added
 
     def __len__(self) -> int:
         return min(self.count, self.capacity)
 
-    def add_episode(self, obs, act, rew, next_obs, done, collided=None, verified=None) -> None:
+    def add_episode(self, obs, act, rew, next_obs, done, collided=None, demo_return=None) -> None:
         """Adds one episode's transitions (rows in time order). Several demos may be added
-        as one "episode": each ends in ``done``, which stops an n-step chain. ``verified``
-        (bool per row, default none) marks rows the Q-filter passes (Batch.verified)."""
+        as one "episode": each ends in ``done``, which stops an n-step chain.
+        ``demo_return`` (per row, default -inf: unknown) is Batch.demo_return."""
         n = len(obs)
         if n == 0:
             return
@@ -81,7 +81,7 @@ class ReplayBuffer:
         self.obs[idx], self.act[idx], self.rew[idx] = obs, act, ret
         self.next_obs[idx], self.done[idx], self.steps[idx] = nxt, dn, steps
         self.collided[idx] = collided
-        self.verified[idx] = 0.0 if verified is None else np.asarray(verified, np.float32)
+        self.demo_return[idx] = -np.inf if demo_return is None else np.asarray(demo_return, np.float32)
         self.ep_left[idx] = np.arange(n - 1, -1, -1)
         self.count += n
 
@@ -106,7 +106,7 @@ class ReplayBuffer:
 
     def sample(self, rng: np.random.Generator, n: int) -> Batch:
         i = rng.integers(0, len(self), n)
-        return Batch(self.obs[i], self.act[i], self.rew[i], self.next_obs[i], self.done[i], self.steps[i], self.verified[i])
+        return Batch(self.obs[i], self.act[i], self.rew[i], self.next_obs[i], self.done[i], self.steps[i], self.demo_return[i])
 
     def sample_her(self, rng: np.random.Generator, n: int, k: int, success_radius: float) -> Batch:
         """HER 'future' strategy: with probability k/(k+1) the goal is replaced by the
@@ -124,7 +124,7 @@ class ReplayBuffer:
         info = {"collided": self.collided[i]}
         rew = silp.compute_reward(next_obs[:, EE], goal, info, success_radius).astype(np.float32)
         done = ((np.linalg.norm(next_obs[:, EE] - goal, axis=-1) < success_radius) & ~self.collided[i]).astype(np.float32)
-        return Batch(obs, self.act[i], rew, next_obs, done, self.steps[i], self.verified[i])
+        return Batch(obs, self.act[i], rew, next_obs, done, self.steps[i], self.demo_return[i])
 
     def state(self) -> dict[str, np.ndarray]:
         n = len(self)
@@ -138,8 +138,8 @@ class ReplayBuffer:
             if f == "steps" and f not in d:  # checkpoints from before n-step returns
                 self.steps[:n] = 1.0
                 continue
-            if f == "verified" and f not in d:  # checkpoints from before the flag: none was
-                self.verified[:n] = 0.0
+            if f == "demo_return" and f not in d:  # checkpoints from before it: none was used
+                self.demo_return[:n] = -np.inf
                 continue
             getattr(self, f)[:n] = d[f]
         self.count = int(d["count"])

@@ -116,8 +116,8 @@ class Trainer:
             t0 = time.perf_counter()
             demos = plan_silp_demos(e, cfg, seed=silp.split_seed(cfg.seed ^ 0x5117, self.epoch))
             self.planner_s += time.perf_counter() - t0
-            obs, act, rew, next_obs, done, verified = demos
-            self.demos.add_episode(obs, act, rew, next_obs, done, verified=verified)
+            obs, act, rew, next_obs, done, demo_return = demos
+            self.demos.add_episode(obs, act, rew, next_obs, done, demo_return=demo_return)
         return float(e.success.mean())
 
     def update(self) -> dict[str, float]:

@@ -94,34 +94,51 @@ def test_q_filter_off_clones_every_demo_row(tmp_path):
     assert rates[False] == 1.0 and 0.0 <= rates[True] <= 1.0
 
 
-def test_finish_rows_are_the_goal_completion_rows_and_pass_the_q_filter(tmp_path):
-    from trainer.demos import finish_rows
+def test_demo_returns_and_the_return_bound_q_filter(tmp_path):
+    from trainer.demos import finish_rows, path_returns
 
     # The mask from plan_demos_batch's layout: episode e's last finish_transitions[e] rows.
     episode = np.array([0, 0, 0, 1, 1, 2, 2, 2, 2], np.uint32)
     np.testing.assert_array_equal(finish_rows(episode, np.array([1, 0, 3])), [0, 0, 1, 0, 0, 0, 1, 1, 1])
     assert not finish_rows(np.array([], np.uint32), np.array([0, 0])).any()
+    # Returns by hand: a 3-row path into the goal, a 1-row path, a path that never reaches
+    # it, and a row that does not start where the one before ended.
+    gamma = 0.9
+    obs = np.arange(7, dtype=float)[:, None] * np.ones((1, 15))
+    nxt = obs + 1.0
+    nxt[4] = 99.0  # row 5 does not continue row 4
+    rew = np.array([-0.3, -0.2, 1.0, 1.0, -0.5, -0.4, -0.1])
+    done = np.array([0, 0, 1, 1, 0, 0, 0], float)
+    ep = np.array([0, 0, 0, 0, 0, 1, 1], np.uint32)
+    g = path_returns(rew, done, obs, nxt, ep, gamma)
+    np.testing.assert_allclose(g[:4], [-0.3 + gamma * (-0.2 + gamma * 1.0), -0.2 + gamma * 1.0, 1.0, 1.0])
+    assert np.isneginf(g[4:]).all()
 
-    cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path, progress=False, random_epochs=0, silp_finish_unfiltered=True)
-    t = Trainer(cfg)
-    t.collect()
-    n = len(t.demos)
-    ver = t.demos.verified[:n] > 0
-    # Exactly the segments' rows: each starts within the finish radius and ends in the goal.
-    goal_d = np.linalg.norm(t.demos.obs[:n, 3:6] - t.demos.obs[:n, 12:15], axis=1)
-    assert ver.any() and (goal_d[ver] < cfg.silp_finish_radius + 1e-6).all()
-    assert (t.demos.done[:n][ver].sum() >= 1) and (t.demos.rew[:n][ver & (t.demos.done[:n] > 0)] == 1.0).all()
-    # The Q-filter passes verified rows whatever the critic says, and only those.
-    rng = np.random.default_rng(0)
+    runs = {}
+    for mode in ("off", "finish", "all"):
+        cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / mode, progress=False, random_epochs=0, q_filter_return=mode)
+        t = Trainer(cfg)
+        t.collect()
+        runs[mode] = t
+    n = len(runs["off"].demos)
+    d = runs["all"].demos
+    known = {m: np.isfinite(runs[m].demos.demo_return[:n]) for m in runs}
+    assert all(len(t.demos) == n for t in runs.values())  # the same demos, whatever the filter
+    assert not known["off"].any() and 0 < known["finish"].sum() < known["all"].sum()
+    assert (known["finish"] <= known["all"]).all()  # the segments are among the paths
+    # Every finish row starts within the finish radius, and a row into the goal returns +1.
+    goal_d = np.linalg.norm(d.obs[:n, 3:6] - d.obs[:n, 12:15], axis=1)
+    assert (goal_d[known["finish"]] < runs["all"].cfg.silp_finish_radius + 1e-6).all()
+    np.testing.assert_array_equal(d.demo_return[:n][d.done[:n] > 0], 1.0)
+    # The filter: a known return above every Q passes the row; unknown (-inf) leaves the critic's call.
+    t, rng = runs["all"], np.random.default_rng(0)
     b = t.demos.sample(rng, 64)
-    for flag in (1.0, 0.0):
-        b = b._replace(verified=np.full(64, flag, np.float32))
+    for g_row in (1e6, -np.inf):
+        b = b._replace(demo_return=np.full(64, g_row, np.float32))
         rate = t.agent.update(b, n_demo=64)["charts/q_filter_rate"]
-        assert rate == 1.0 if flag else rate < 1.0
-    # Off (the default), no row is marked.
-    t2 = Trainer(TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / "off", progress=False, random_epochs=0))
-    t2.collect()
-    assert len(t2.demos) == n and not t2.demos.verified[:n].any()
+        assert rate == 1.0 if g_row > 0 else rate < 1.0
+    with pytest.raises(ConfigError, match="off, finish, all"):
+        TrainConfig(q_filter_return="yes").validate()
 
 
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
