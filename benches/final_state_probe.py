@@ -24,8 +24,6 @@ import torch
 import silp
 from greedy_reach import greedy_action
 from trainer import checkpoint as ckpt_io
-from trainer.agent import Agent
-from trainer.config import TrainConfig
 
 
 def main() -> None:
@@ -35,9 +33,7 @@ def main() -> None:
     p.add_argument("--horizon", type=int, default=100)
     a = p.parse_args()
     torch.set_num_threads(1)
-    cfg = TrainConfig.from_json((a.run / "config.json").read_text())
-    agent = Agent(cfg, torch.device("cpu"))
-    agent.load_state_dict(ckpt_io.load(a.run / "checkpoint.pt", cfg.identity())["agent"])
+    cfg, agent = ckpt_io.load_agent(a.run)
     env = silp.Env(task=cfg.task, seed=0, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
 
     def pi(o: np.ndarray) -> np.ndarray:

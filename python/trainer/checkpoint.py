@@ -93,3 +93,18 @@ def load_actor(path: str | Path) -> torch.nn.Module:
     except RuntimeError as e:
         raise CheckpointError(f"actor {path} does not match its declared architecture: {e}") from e
     return actor.eval()
+
+
+def load_agent(run_dir: str | Path):
+    """The config and the agent (actor, critics, normaliser) of a run folder's last
+    checkpoint, for probes and analysis; errors as :func:`load`."""
+    from trainer.agent import Agent
+    from trainer.config import TrainConfig
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.json").exists():
+        raise CheckpointError(f"no config.json in {run_dir}")
+    cfg = TrainConfig.from_json((run_dir / "config.json").read_text())
+    agent = Agent(cfg, torch.device("cpu"))
+    agent.load_state_dict(load(run_dir / "checkpoint.pt", cfg.identity())["agent"])
+    return cfg, agent
