@@ -19,7 +19,7 @@ FILTER_RETURNS = ("off", "finish", "all")
 LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
-    "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off",
+    "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -103,6 +103,10 @@ class TrainConfig:
     """Write each critic as ``Q = r^ + gamma (1 - d^) c + d^ e`` with the reward r^ and goal
     flag d^ that f_s predicts for the step and (c, e) the MLP's two outputs
     (trainer/networks.py, Critic; ours). Needs raw observations: not with obs_norm."""
+    stay_fraction: float = 0.0
+    """Add the zero-action row ``(s, 0, r(s), s)`` (f_s(s, 0) = s, no collision check needed)
+    for this fraction of each episode's visited states to the replay buffer
+    (trainer/stay_rows.py; ours). 0 is off. One-step targets only (n_step 1)."""
     matmul_precision: str = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
@@ -195,6 +199,10 @@ class TrainConfig:
             raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.demo_batch}")
         if self.method == "bc" and not self.bc_policies:
             raise ConfigError("method bc needs --bc-policies (actor .safetensors files of trained runs)")
+        if not (math.isfinite(self.stay_fraction) and 0 <= self.stay_fraction <= 1):
+            raise ConfigError(f"stay_fraction must be in [0, 1], got {self.stay_fraction}")
+        if self.stay_fraction > 0 and self.n_step > 1:
+            raise ConfigError("stay_fraction > 0 needs one-step targets (n_step 1): its rows are not consecutive")
         if self.n_step < 1:
             raise ConfigError(f"n_step must be at least 1, got {self.n_step}")
         if self.n_step > 1 and self.method == "her":

@@ -21,6 +21,7 @@ from trainer.agent import Agent
 from trainer.checkpoint import CheckpointError
 from trainer.config import TrainConfig
 from trainer.demos import collect_policy_demos, plan_silp_demos
+from trainer.stay_rows import stay_rows
 from trainer.evaluate import Evaluator
 from trainer.logs import TensorBoard, plot_curves, write_csv
 from trainer.replay import Batch, ReplayBuffer
@@ -107,8 +108,11 @@ class Trainer:
         else:
             pol = self.policy(explore=True)
         e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), pol)
+        stay_rng = np.random.default_rng(silp.split_seed(cfg.seed ^ 0x57A7, self.epoch))
         for i in range(len(e.length)):
             self.buffer.add_episode(*e.episode(i))
+            if cfg.stay_fraction > 0:
+                self.buffer.add_episode(*stay_rows(e.episode(i)[0], cfg.stay_fraction, stay_rng, cfg.success_radius))
         self.agent.norm.update(np.concatenate([e.visited_states(i) for i in range(len(e.length))]))
         self.env_steps += int(e.length.sum())
         if cfg.method == "silp":

@@ -141,6 +141,35 @@ def test_demo_returns_and_the_return_bound_q_filter(tmp_path):
         TrainConfig(q_filter_return="yes").validate()
 
 
+def test_stay_rows_are_the_models_zero_action_step(tmp_path):
+    from trainer.stay_rows import stay_rows
+
+    rng = np.random.default_rng(3)
+    obs = silp.VecEnv(task=2, num_envs=400, seed=1).reset()
+    s, a, r, s2, done = stay_rows(obs, 0.5, rng, 0.05)
+    assert 150 < len(s) < 250 and (a == 0).all() and np.array_equal(s, s2)
+    np.testing.assert_allclose(silp.Robot().f_s(s, a), s2, atol=1e-12)  # f_s(s, 0) = s
+    np.testing.assert_allclose(r, silp.compute_reward(s[:, 3:6], s[:, 12:15], None, 0.05))
+    near = obs.copy()
+    near[:, 12:15] = near[:, 3:6] + [0.03, 0.0, 0.0]  # every state 3 cm from its goal
+    _, _, r, _, done = stay_rows(near, 1.0, rng, 0.05)
+    assert (r == 1.0).all() and (done == 1.0).all()
+    assert len(stay_rows(obs, 0.0, rng, 0.05)[0]) == 0 and len(stay_rows(obs, 1.0, rng, 0.05)[0]) == 400
+
+    sizes = {}
+    for frac in (0.0, 0.25):
+        t = Trainer(TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / str(frac), progress=False, random_epochs=0, stay_fraction=frac))
+        t.collect()
+        sizes[frac] = len(t.buffer)
+        assert t.env_steps == sizes[0.0]  # the rows are not environment steps
+    assert 0.15 < sizes[0.25] / sizes[0.0] - 1 < 0.35
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ConfigError, match="stay_fraction"):
+            TrainConfig(stay_fraction=bad).validate()
+    with pytest.raises(ConfigError, match="n_step"):
+        TrainConfig(stay_fraction=0.1, n_step=3).validate()
+
+
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
     cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)
