@@ -4,8 +4,12 @@ every 0.02 rad) with many samples and several seeds, from the episode's start
 configuration to its goal. An episode where none of them finds a path is, as far as a
 planner can tell, unsolvable within the joint limits; it caps every policy's success.
 
+With ``--actors A.safetensors ...`` it also runs each exported actor (deterministic) on
+the same episodes and reports which it fails, and which every actor fails.
+
 Usage: python benches/eval_feasibility.py [--task 2] [--episodes 100] [--samples 2000,8000] [--seeds 2]
-Prints one JSON line per sample count.
+       [--actors RUN/actor.safetensors ...]
+Prints one JSON line per sample count, then one per actor and one for all actors.
 """
 
 from __future__ import annotations
@@ -13,7 +17,30 @@ from __future__ import annotations
 import argparse
 import json
 
+import numpy as np
+
 import silp
+
+
+def failed_episodes(actor_path: str, env: silp.Env, eval_seed: int, episodes: int) -> list[int]:
+    """Episodes the exported actor's deterministic policy does not finish in the goal."""
+    import torch
+
+    from trainer.checkpoint import load_actor
+
+    actor = load_actor(actor_path)
+    failed = []
+    for ep in range(episodes):
+        obs = env.reset(silp.split_seed(eval_seed, ep))
+        while True:
+            with torch.no_grad():
+                act = actor(torch.as_tensor(obs, dtype=torch.float32)[None])[0].numpy().astype(np.float64)
+            obs, _, term, trunc, *_ = env.step(act)
+            if term or trunc:
+                break
+        if not term:
+            failed.append(ep)
+    return failed
 
 
 def main() -> None:
@@ -23,6 +50,7 @@ def main() -> None:
     p.add_argument("--eval-seed", type=int, default=12345)
     p.add_argument("--samples", default="2000,8000")
     p.add_argument("--seeds", type=int, default=2)
+    p.add_argument("--actors", nargs="*", default=[])
     a = p.parse_args()
     env = silp.Env(task=a.task, seed=0)
     for n in (int(x) for x in a.samples.split(",")):
@@ -38,6 +66,11 @@ def main() -> None:
             "task": a.task, "episodes": a.episodes, "samples": n, "prm_seeds": a.seeds,
             "no_path_episodes": none, "ceiling_success_rate": 1 - len(none) / a.episodes,
         }))
+    if a.actors:
+        fails = {path: failed_episodes(path, env, a.eval_seed, a.episodes) for path in a.actors}
+        for path, f in fails.items():
+            print(json.dumps({"actor": path, "failed_episodes": f, "success_rate": 1 - len(f) / a.episodes}))
+        print(json.dumps({"failed_by_every_actor": sorted(set.intersection(*(set(f) for f in fails.values())))}))
 
 
 if __name__ == "__main__":
