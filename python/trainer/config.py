@@ -110,7 +110,8 @@ class TrainConfig:
     matmul_precision: str = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
-    float32; ours). 1.3-1.6x more updates/s on CPUs with AVX512-BF16 (BENCHMARKS.md)."""
+    float32; ours). On a CPU with AVX512-BF16: 1.2-1.3x the updates/s with the paper's
+    networks, a 1000-epoch run 1.16x faster (BENCHMARKS.md)."""
     random_epochs: int = 50
     """m: epochs of uniformly random valid actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
     ddpg_noise: float = 0.1
