@@ -11,5 +11,5 @@ py="$root/.venv/bin/python"
 args=("$@")
 [ ${#args[@]} -gt 0 ] || args=(--only sac-256,sac-paper --precisions fp32,bf16 --n 400 --reps 3)
 (cd "$anchors" && taskset -c "$core" "$py" bench_sb3.py sac 1 --warm 1200 --window 2000 2>/dev/null | tail -1)
-taskset -c "$core" "$py" "$root/benches/bench_updates.py" "${args[@]}" 2>/dev/null
+taskset -c "$core" "$py" "$root/benches/bench_updates.py" "${args[@]}"
 (cd "$anchors" && taskset -c "$core" "$py" bench_sb3.py sac 1 --warm 1200 --window 2000 2>/dev/null | tail -1)

@@ -110,9 +110,10 @@ class Trainer:
         e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), pol)
         stay_rng = np.random.default_rng(silp.split_seed(cfg.seed ^ 0x57A7, self.epoch))
         for i in range(len(e.length)):
-            self.buffer.add_episode(*e.episode(i))
+            episode = e.episode(i)
+            self.buffer.add_episode(*episode)
             if cfg.stay_fraction > 0:
-                self.buffer.add_episode(*stay_rows(e.episode(i)[0], cfg.stay_fraction, stay_rng, cfg.success_radius))
+                self.buffer.add_episode(*stay_rows(episode[0], cfg.stay_fraction, stay_rng, cfg.success_radius))
         self.agent.norm.update(np.concatenate([e.visited_states(i) for i in range(len(e.length))]))
         self.env_steps += int(e.length.sum())
         if cfg.method == "silp":
