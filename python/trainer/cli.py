@@ -58,6 +58,8 @@ class EvalConfig:
     """Episodes in the evaluation set."""
     seed: int = 12345
     """Evaluation-set seed (silp-train's default eval_seed)."""
+    reachable_only: bool = True
+    """Only draws whose goal a PRM reaches from the start (silp-train's eval_reachable_only)."""
     max_steps: int = 100
     """Episode limit T."""
     success_radius: float = 0.05
@@ -94,11 +96,11 @@ def eval_main(argv: list[str] | None = None) -> int:
 
     scene = {"scenario": cfg.scenario, "safety_filter": cfg.safety_filter, "safety_margin": cfg.safety_margin}
     try:
-        ev = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius, **scene)
+        ev = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius, cfg.reachable_only, **scene)
     except silp.SilpError as e:
         print(f"silp-eval: {e}", file=sys.stderr)
         return 2
-    res = ev(pol)
+    res = {**ev(pol), "eval/skipped_unreachable": list(ev.skipped)}
     print(json.dumps(res))
     if cfg.mcap is not None:
         silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=min(10, cfg.episodes), seed=cfg.seed, max_steps=cfg.max_steps, **scene)

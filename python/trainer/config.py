@@ -20,6 +20,7 @@ LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
+    "eval_reachable_only": False,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -145,6 +146,11 @@ class TrainConfig:
     """Episodes in the fixed, seeded evaluation set."""
     eval_seed: int = 12345
     """Seed of the evaluation set (shared by every method)."""
+    eval_reachable_only: bool = True
+    """Keep only evaluation episodes whose goal the PRM can reach from the start (the paper
+    assumes reachable goals, "Problem Formulation", Rewards): draws in seed order, skipping those where no PRM
+    of up to 8,000 samples finds a path (trainer/evaluate.py). Off: the first
+    ``eval_episodes`` draws, reachable or not (every run before session 6)."""
     checkpoint_every: int = 50
     """Write a checkpoint every this many epochs (and at the end)."""
     out: Path = Path("runs")

@@ -2,23 +2,75 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 import silp
-from trainer.rollout import Policy, run_episodes
+from trainer.rollout import Policy, Start, run_episodes
+
+REACH_LADDER = ((500, 0), (2000, 0), (2000, 1), (8000, 0), (8000, 1))
+"""(samples, seed) of the PRM attempts that decide whether an episode is reachable, cheapest
+first; the first path found ends the search. On Task 2's first 110 draws 500 samples settle
+103, 2000 three more, and no attempt finds the other four (~1.4 s for the 110 on this machine)."""
+
+
+def reachable(obs: np.ndarray) -> bool:
+    """Whether some PRM of :data:`REACH_LADDER` finds a collision-free path from the state's
+    start configuration to its goal (silp.prm_plan: the three active joints within their
+    limits, the end effector inside the workspace, edges checked every 0.02 rad)."""
+    return any(
+        silp.prm_plan(obs[:3], obs[6:12], obs[12:15], samples=n, seed=s)["outcome"] == "found" for n, s in REACH_LADDER
+    )
+
+
+@lru_cache(maxsize=16)
+def reachable_draws(task: int, episodes: int, seed: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The indices ``k`` of the first ``episodes`` draws ``split_seed(seed, k)`` of ``task``
+    that are :func:`reachable`, and the indices skipped on the way. The draw does not depend
+    on the episode limit or the goal tolerance, so neither is a key."""
+    env = silp.Env(task=task, seed=seed)
+    kept: list[int] = []
+    skipped: list[int] = []
+    k = 0
+    while len(kept) < episodes:
+        if k > 2 * episodes + 100:
+            raise silp.InvalidInputError(
+                f"task {task}: only {len(kept)} of the first {k} evaluation draws are reachable; cannot fill {episodes}"
+            )
+        (kept if reachable(env.reset(silp.split_seed(seed, k))) else skipped).append(k)
+        k += 1
+    return tuple(kept), tuple(skipped)
 
 
 class Evaluator:
     """Runs the deterministic policy on ``episodes`` fixed episodes of ``task``: the same
-    start/goal/obstacle draws for every method and every evaluation (seed ``seed``)."""
+    start/goal/obstacle draws for every method and every evaluation (seed ``seed``).
 
-    def __init__(self, task: int, episodes: int, seed: int, max_steps: int, success_radius: float, **env_kwargs) -> None:
+    With ``reachable_only`` the set is the first ``episodes`` draws whose goal a PRM can
+    reach (:func:`reachable_draws`; :attr:`skipped` lists the draws left out); otherwise
+    draws ``0 .. episodes-1``, reachable or not."""
+
+    def __init__(
+        self, task: int, episodes: int, seed: int, max_steps: int, success_radius: float, reachable_only: bool = False,
+        **env_kwargs,
+    ) -> None:
         """``env_kwargs`` go to ``silp.VecEnv`` (e.g. ``scenario``, ``safety_filter``)."""
         self.venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, max_steps=max_steps, success_radius=success_radius, **env_kwargs)
         self.seed = seed
+        self.starts: list[Start] | None = None
+        self.draws: tuple[int, ...] = tuple(range(episodes))
+        self.skipped: tuple[int, ...] = ()
+        if reachable_only:
+            self.draws, self.skipped = reachable_draws(task, episodes, seed)
+            env = silp.Env(task=task, seed=seed)
+            self.starts = []
+            for k in self.draws:
+                o = env.reset(silp.split_seed(seed, k))
+                self.starts.append((o[:3].copy(), o[6:12].copy(), o[12:15].copy()))
 
     def __call__(self, policy: Policy) -> dict[str, float]:
-        e = run_episodes(self.venv, self.seed, policy)
+        e = run_episodes(self.venv, self.seed, policy, self.starts)
         n = len(e.length)
         coll = np.array([e.collided[: e.length[i], i].sum() for i in range(n)])
         return {

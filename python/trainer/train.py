@@ -56,7 +56,9 @@ class Trainer:
         self.buffer = ReplayBuffer(cfg.buffer_size, cfg.n_step, cfg.gamma)
         self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
         self.venv = silp.VecEnv(task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
-        self.evaluator = Evaluator(cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.success_radius)
+        self.evaluator = Evaluator(
+            cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.success_radius, reachable_only=cfg.eval_reachable_only,
+        )
         self.epoch = 0
         self.env_steps = 0
         self.updates = 0
@@ -172,6 +174,9 @@ class Trainer:
         elif self.ckpt_path.exists():
             raise CheckpointError(f"{self.dir} already holds a run; pass --resume to continue it or choose another --run-name")
         (self.dir / "config.json").write_text(cfg.to_json())
+        ev = self.evaluator
+        eval_set = {"task": cfg.task, "seed": cfg.eval_seed, "reachable_only": cfg.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
+        (self.dir / "eval_set.json").write_text(json.dumps(eval_set))
         if cfg.method == "bc" and self.demos is not None and len(self.demos) == 0:
             self.demos.add_episode(*collect_policy_demos(cfg))
         tb = TensorBoard(self.dir / "tb")

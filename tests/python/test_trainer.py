@@ -54,6 +54,8 @@ def test_methods_train_end_to_end(tmp_path, algo, method):
         assert (run / f).stat().st_size > 0, f
     cfg = json.loads((run / "config.json").read_text())
     assert cfg["method"] == method and cfg["lambda2"] == 0.03125
+    eval_set = json.loads((run / "eval_set.json").read_text())
+    assert eval_set["reachable_only"] and len(eval_set["draws"]) == 8 and eval_set["skipped_unreachable"] == [3]
     if method == "silp":
         assert int(rows[-1]["demos"]) > 0
 
