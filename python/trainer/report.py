@@ -43,7 +43,22 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
             rows = [{k: float(v) if v not in ("", None) else float("nan") for k, v in r.items()} for r in csv.DictReader(f)]
         if rows:
             groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
+    for key, runs in groups.items():
+        sets = {_eval_set(cfg) for cfg, _ in runs}
+        if len(sets) > 1:
+            names = ", ".join(f"{cfg.get('run_name') or cfg['seed']}: {_eval_set(cfg)}" for cfg, _ in runs)
+            raise ReportError(f"runs of task {key[0]} {key[1]}-{key[2]} were evaluated on different sets ({names}); report them from separate folders")
     return groups
+
+
+class ReportError(ValueError):
+    """Runs that cannot be aggregated into one row (the message names them)."""
+
+
+def _eval_set(cfg: dict) -> str:
+    """The evaluation set a run used; runs from before ``eval_reachable_only`` used all draws."""
+    n = cfg.get("eval_episodes")
+    return f"{n} reachable draws" if cfg.get("eval_reachable_only", False) else f"first {n} draws"
 
 
 def table(groups) -> str:
@@ -112,9 +127,9 @@ def write_table1_csv(rows: list[dict], path: Path) -> None:
 
 
 def _budget(groups) -> str:
-    keys = ("epochs", "episodes_per_epoch", "updates_per_epoch", "eval_episodes")
-    seen = sorted({tuple(cfg.get(k) for k in keys) for runs in groups.values() for cfg, _ in runs}, key=str)
-    parts = [f"{e} epochs × {n} episodes, {u} updates/epoch, {v} evaluation episodes" for e, n, u, v in seen]
+    keys = ("epochs", "episodes_per_epoch", "updates_per_epoch")
+    seen = sorted({(*(cfg.get(k) for k in keys), _eval_set(cfg)) for runs in groups.values() for cfg, _ in runs}, key=str)
+    parts = [f"{e} epochs × {n} episodes, {u} updates/epoch, evaluation on the {v}" for e, n, u, v in seen]
     return ("Budget per run: " if len(parts) == 1 else "Budgets differ between runs: ") + "; ".join(parts)
 
 
@@ -202,7 +217,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="where the tables and figures go (default: RUNS)")
     a = p.parse_args(argv)
     out = a.out or a.runs
-    groups = load_runs(a.runs)
+    try:
+        groups = load_runs(a.runs)
+    except ReportError as e:
+        print(f"silp-train report: {e}", file=sys.stderr)
+        return 2
     if not groups:
         print(f"silp-train report: no runs (metrics.csv + config.json) under {a.runs}", file=sys.stderr)
         return 1

@@ -444,3 +444,12 @@ def test_report_aggregates_seeds(tmp_path):
     table = (tmp_path / "rep" / "table.md").read_text()
     assert "| 2 | SAC-baseline | 2 | 4 |" in table
     assert (tmp_path / "rep" / "curves.png").stat().st_size > 0
+
+
+def test_report_refuses_to_mix_evaluation_sets(tmp_path):
+    train(tmp_path / "runs", "--method", "baseline", "--seed", "0")
+    train(tmp_path / "runs", "--method", "baseline", "--seed", "1", "--no-eval-reachable-only")
+    p = subprocess.run([sys.executable, "-m", "trainer.report", str(tmp_path / "runs")], capture_output=True, text=True)
+    assert p.returncode == 2 and "different sets" in p.stderr and "first 8 draws" in p.stderr and "8 reachable draws" in p.stderr, p.stderr
+    table1 = subprocess.run([sys.executable, "-m", "trainer.report", str(tmp_path / "runs" / "task2_sac_baseline_s0")], capture_output=True, text=True)
+    assert table1.returncode == 0 and "evaluation on the 8 reachable draws" in table1.stdout, table1.stderr
