@@ -1,7 +1,7 @@
 """Type stubs of the native module ``silp._silp`` (see the Rust crate ``silp-py``)."""
 
 from os import PathLike
-from typing import Any, Callable, final
+from typing import Any, Callable, Sequence, final
 
 
 import numpy as np
@@ -155,6 +155,7 @@ class VecEnv:
     @property
     def success_radius(self) -> float: ...
     def reset(self, seed: int | None = None) -> _F64: ...
+    def reset_seeds(self, seeds: Sequence[int]) -> _F64: ...
     def reset_to(self, index: int, start_joints: _ArrayLike, obstacle: _ArrayLike, goal: _ArrayLike) -> _F64: ...
     def step(self, actions: _ArrayLike) -> tuple[_F64, _F64, _Bool, _Bool, _Bool, _F64]: ...
     def step_into(

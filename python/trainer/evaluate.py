@@ -7,7 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 import silp
-from trainer.rollout import Policy, Start, run_episodes
+from trainer.rollout import Policy, run_episodes
 
 REACH_LADDER = ((500, 0), (2000, 0), (2000, 1), (8000, 0), (8000, 1))
 """(samples, seed) of the PRM attempts that decide whether an episode is reachable, cheapest
@@ -58,19 +58,14 @@ class Evaluator:
         """``env_kwargs`` go to ``silp.VecEnv`` (e.g. ``scenario``, ``safety_filter``)."""
         self.venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, max_steps=max_steps, success_radius=success_radius, **env_kwargs)
         self.seed = seed
-        self.starts: list[Start] | None = None
+        self.reachable_only = reachable_only
         self.draws: tuple[int, ...] = tuple(range(episodes))
         self.skipped: tuple[int, ...] = ()
         if reachable_only:
             self.draws, self.skipped = reachable_draws(task, episodes, seed)
-            env = silp.Env(task=task, seed=seed)
-            self.starts = []
-            for k in self.draws:
-                o = env.reset(silp.split_seed(seed, k))
-                self.starts.append((o[:3].copy(), o[6:12].copy(), o[12:15].copy()))
 
     def __call__(self, policy: Policy) -> dict[str, float]:
-        e = run_episodes(self.venv, self.seed, policy, self.starts)
+        e = run_episodes(self.venv, self.seed, policy, self.draws if self.reachable_only else None)
         n = len(e.length)
         coll = np.array([e.collided[: e.length[i], i].sum() for i in range(n)])
         return {

@@ -1,8 +1,10 @@
 """``silp-train planning-time``: pure PRM against a learned policy on the same episodes.
 
-Episode ``i`` is the one ``silp.Env(task).reset(split_seed(seed, i))`` draws: env ``i`` of
-the trainer's evaluation set (``VecEnv(task, episodes, seed).reset(seed)``), so with the
-default seed both are measured on the evaluation episodes of every run.
+The episodes are the trainer's evaluation set: draw ``k`` is the one
+``silp.Env(task).reset(split_seed(seed, k))`` gives, and by default only reachable draws
+count (``trainer.evaluate.reachable_draws``, as ``eval_reachable_only``); ``--all-draws``
+takes draws ``0 .. episodes-1`` as runs before session 6 did. With the default seed both
+are measured on the evaluation episodes of every run.
 
 - **PRM**: ``silp.prm_plan`` with ``samples`` configurations (the paper: 100) builds a roadmap
   for the episode's obstacle and queries start -> goal. Time: wall time of that call.
@@ -35,12 +37,13 @@ def episode(env, seed: int, i: int) -> dict:
     return env.episode
 
 
-def run_prm(task: int, n: int, seed: int, samples: int, k: int, success_radius: float) -> dict:
+def run_prm(task: int, draws: list[int], seed: int, samples: int, k: int, success_radius: float) -> dict:
     import silp
 
     env = silp.Env(task=task, max_steps=100_000, success_radius=success_radius)
     times, found, reached, outcomes = [], 0, 0, {}
-    for i in range(n):
+    n = len(draws)
+    for i in draws:
         ep = episode(env, seed, i)
         t0 = time.perf_counter()
         r = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=samples, k=k, seed=i)
@@ -58,7 +61,7 @@ def run_prm(task: int, n: int, seed: int, samples: int, k: int, success_radius: 
             "success_rate": reached / n, "found_rate": found / n, "outcomes": outcomes}
 
 
-def run_policy(actor_path: Path, task: int, n: int, seed: int, max_steps: int, success_radius: float) -> dict:
+def run_policy(actor_path: Path, task: int, draws: list[int], seed: int, max_steps: int, success_radius: float) -> dict:
     import torch
 
     import silp
@@ -68,7 +71,8 @@ def run_policy(actor_path: Path, task: int, n: int, seed: int, max_steps: int, s
     actor = load_actor(actor_path)
     env = silp.Env(task=task, max_steps=max_steps, success_radius=success_radius)
     times, successes, steps = [], 0, []
-    for i in range(n):
+    n = len(draws)
+    for i in draws:
         t0 = time.perf_counter()
         obs = env.reset(silp.split_seed(seed, i))
         for t in range(max_steps):
@@ -104,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--k", type=int, default=10, help="PRM neighbours per node")
     ap.add_argument("--max-steps", type=int, default=100, help="policy episode limit T")
     ap.add_argument("--success-radius", type=float, default=0.05)
+    ap.add_argument("--all-draws", action="store_true", help="the first EPISODES draws, reachable or not (default: reachable ones only)")
     ap.add_argument("--out", type=Path, default=None, help="JSON output (default: planning_time.json beside the actor)")
     a = ap.parse_args(argv)
     if min(a.episodes, a.samples, a.max_steps) < 1:
@@ -111,14 +116,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from trainer.checkpoint import CheckpointError
 
+    from trainer.evaluate import reachable_draws
+
+    draws = list(range(a.episodes)) if a.all_draws else list(reachable_draws(a.task, a.episodes, a.seed)[0])
     try:
-        policy = run_policy(a.actor, a.task, a.episodes, a.seed, a.max_steps, a.success_radius)
+        policy = run_policy(a.actor, a.task, draws, a.seed, a.max_steps, a.success_radius)
     except CheckpointError as e:
         print(f"silp-train planning-time: {e}", file=sys.stderr)
         return 2
-    prm = run_prm(a.task, a.episodes, a.seed, a.samples, a.k, a.success_radius)
+    prm = run_prm(a.task, draws, a.seed, a.samples, a.k, a.success_radius)
     res = {"task": a.task, "episodes": a.episodes, "seed": a.seed, "max_steps": a.max_steps, "success_radius": a.success_radius,
-           "prm": prm, "policy": policy, "paper": PLANNING_TIME}
+           "reachable_only": not a.all_draws, "draws": draws, "prm": prm, "policy": policy, "paper": PLANNING_TIME}
     out = a.out or a.actor.parent / "planning_time.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=1) + "\n")

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
 import silp
 
 Policy = Callable[[np.ndarray], np.ndarray]
-Start = tuple[np.ndarray, np.ndarray, np.ndarray]
-"""An episode to start: ``(start_joints (3,), obstacle box (6,), goal (3,))``, as ``reset_to`` takes it."""
 
 
 @dataclass
@@ -42,16 +40,18 @@ class Episodes:
         return self.visited[: self.length[i] + 1, i]
 
 
-def run_episodes(venv: silp.VecEnv, seed: int, policy: Policy, starts: list[Start] | None = None) -> Episodes:
-    """Resets ``venv`` with ``seed`` and runs until every env has finished one episode.
-    With ``starts`` (one per env) env i then starts episode ``starts[i]`` instead of its own
-    draw; the reset still reseeds every env, so collision recoveries stay seeded."""
+def run_episodes(venv: silp.VecEnv, seed: int, policy: Policy, draws: Sequence[int] | None = None) -> Episodes:
+    """Resets ``venv`` with ``seed`` (env i plays draw i, ``split_seed(seed, i)``) and runs
+    until every env has finished one episode. With ``draws`` (one per env) env i plays draw
+    ``draws[i]`` instead: the episode and random stream of ``Env.reset(split_seed(seed,
+    draws[i]))``, collision recoveries included."""
     n, t_max = venv.num_envs, venv.max_steps
-    obs = venv.reset(seed).copy()
-    if starts is not None:
-        if len(starts) != n:
-            raise ValueError(f"starts has {len(starts)} episodes for {n} envs")
-        obs = np.stack([venv.reset_to(i, *s) for i, s in enumerate(starts)])
+    if draws is None:
+        obs = venv.reset(seed).copy()
+    else:
+        if len(draws) != n:
+            raise ValueError(f"draws has {len(draws)} entries for {n} envs")
+        obs = venv.reset_seeds([silp.split_seed(seed, k) for k in draws]).copy()
     shape = (t_max, n)
     e = Episodes(
         obs=np.zeros((*shape, 15)), act=np.zeros((*shape, 3)), rew=np.zeros(shape), next_obs=np.zeros((*shape, 15)),

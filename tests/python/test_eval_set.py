@@ -56,8 +56,9 @@ def test_evaluator_starts_the_listed_draws_and_replays_them_exactly(reachable_on
     want = np.stack([draw(env, k) for k in ev.draws])
     # A policy that drives into things: collisions, so the env's seeded random recoveries run.
     push = lambda o: np.tile([1.0, 1.0, -1.0], (len(o), 1))  # noqa: E731
-    a = run_episodes(ev.venv, ev.seed, push, ev.starts)
-    b = run_episodes(ev.venv, ev.seed, push, ev.starts)
+    draws = ev.draws if reachable_only else None
+    a = run_episodes(ev.venv, ev.seed, push, draws)
+    b = run_episodes(ev.venv, ev.seed, push, draws)
     np.testing.assert_array_equal(a.visited[0], want)
     assert a.collided.any()
     for f in ("obs", "next_obs", "rew", "collided", "length"):
@@ -65,11 +66,28 @@ def test_evaluator_starts_the_listed_draws_and_replays_them_exactly(reachable_on
     assert ev(push) == ev(push)
 
 
-def test_wrong_number_of_starts_is_an_error():
+def test_evaluator_episodes_equal_single_env_replays():
+    """Env i of the evaluator plays draw k exactly as ``Env.reset(split_seed(seed, k))``
+    does, the seeded random recoveries after collisions included."""
+    ev = Evaluator(2, 8, SEED, 30, 0.05, reachable_only=True)
+    push = lambda o: np.tile([1.0, -1.0, 1.0], (len(o), 1))  # noqa: E731
+    e = run_episodes(ev.venv, ev.seed, push, ev.draws)
+    env = silp.Env(task=2, seed=0, max_steps=30)
+    for i, k in enumerate(ev.draws):
+        o = draw(env, k)
+        for t in range(e.length[i]):
+            np.testing.assert_array_equal(e.obs[t, i], o, err_msg=f"draw {k} step {t}")
+            o, _, term, trunc, coll, _, _ = env.step(push(o[None])[0])
+            assert coll == e.collided[t, i]
+        assert term or trunc
+
+
+def test_wrong_number_of_draws_is_an_error():
     ev = Evaluator(2, 4, SEED, 20, 0.05, reachable_only=True)
-    assert ev.starts is not None
-    with pytest.raises(ValueError, match="3 episodes for 4 envs"):
-        run_episodes(ev.venv, ev.seed, lambda o: np.zeros((len(o), 3)), ev.starts[:3])
+    with pytest.raises(ValueError, match="draws has 3 entries for 4 envs"):
+        run_episodes(ev.venv, ev.seed, lambda o: np.zeros((len(o), 3)), ev.draws[:3])
+    with pytest.raises(silp.ShapeError):
+        ev.venv.reset_seeds([1, 2, 3])
 
 
 def test_runs_before_the_option_keep_the_full_set():

@@ -239,12 +239,18 @@ def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
     assert res["prm"]["s_per_episode_mean"] > 0 and res["policy"]["s_per_episode_mean"] > 0
     assert 0 <= res["prm"]["success_rate"] <= res["prm"]["found_rate"] <= 1
     assert sum(res["prm"]["outcomes"].values()) == 8
-    # the policy's success equals the trainer's evaluator on the same 8 seeded episodes
+    # the policy's success equals the trainer's evaluator on the same 8 seeded, reachable episodes
     import torch
 
     net = load_actor(actor)
+    evaluator = Evaluator(2, 8, 12345, 20, 0.6, reachable_only=True)
+    assert res["reachable_only"] and res["draws"] == list(evaluator.draws) and 3 not in res["draws"]
     with torch.no_grad():
-        ev = Evaluator(2, 8, 12345, 20, 0.6)(lambda o: net(torch.as_tensor(o, dtype=torch.float32)).numpy().astype("float64"))
+        ev = evaluator(lambda o: net(torch.as_tensor(o, dtype=torch.float32)).numpy().astype("float64"))
     assert res["policy"]["success_rate"] == ev["eval/success_rate"]
+    full = cli("planning-time", "--actor", str(actor), "--episodes", "8", "--task", "2", "--max-steps", "20", "--success-radius", "0.6",
+               "--all-draws", "--out", str(tmp_path / "pt_all.json"))
+    assert full.returncode == 0, full.stderr
+    assert json.loads((tmp_path / "pt_all.json").read_text())["draws"] == list(range(8))
     md = (tmp_path / "pt.md").read_text()
     assert "| pure PRM, 100 samples |" in md and "| 18.988 |" in md and "learned policy" in md

@@ -100,6 +100,25 @@ impl VecEnv {
         Ok(())
     }
 
+    /// Resets env `i` with the seed `seeds[i]` itself (not split), so it starts the episode,
+    /// and the random stream, that a single env reset with `seeds[i]` would. A fixed
+    /// evaluation set that skips draws uses it: env `i` plays draw `k_i` with
+    /// `seeds[i] = split_seed(seed, k_i)`.
+    pub fn reset_seeds(&mut self, seeds: &[u64], obs: &mut [f64]) -> Result<()> {
+        check_len("seeds", seeds.len(), self.envs.len())?;
+        check_len("obs", obs.len(), self.envs.len() * STATE_DIM)?;
+        for ((env, o), &s) in self
+            .envs
+            .iter_mut()
+            .zip(obs.chunks_exact_mut(STATE_DIM))
+            .zip(seeds)
+        {
+            env.reset(Some(s))?;
+            env.observe(o);
+        }
+        Ok(())
+    }
+
     /// Steps every env with its row of `actions` (`n × 3`). All actions are checked before
     /// any env moves, so an error leaves every env as it was.
     pub fn step_into(&mut self, actions: &[f64], out: StepBuffers<'_>) -> Result<()> {

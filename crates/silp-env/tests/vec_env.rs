@@ -126,3 +126,54 @@ fn reset_with_seed_is_reproducible() {
     v.reset(Some(77), &mut b).unwrap();
     assert_eq!(a, b);
 }
+
+#[test]
+fn reset_seeds_plays_the_draws_of_single_envs_collisions_included() {
+    let cfg = EnvConfig {
+        max_steps: 40,
+        ..EnvConfig::default()
+    };
+    let draws = [5u64, 2, 11];
+    let seeds: Vec<u64> = draws.iter().map(|&k| silp_env::split_seed(7, k)).collect();
+    let mut venv = VecEnv::new(cfg.clone(), draws.len(), 0).unwrap();
+    let mut b = Bufs::new(draws.len());
+    venv.reset_seeds(&seeds, &mut b.obs).unwrap();
+    let mut singles: Vec<ReachEnv> = seeds
+        .iter()
+        .map(|&s| {
+            let mut e = ReachEnv::new(cfg.clone(), 0).unwrap();
+            e.reset(Some(s)).unwrap();
+            e
+        })
+        .collect();
+    for (i, s) in singles.iter().enumerate() {
+        assert_eq!(
+            &b.obs[i * STATE_DIM..(i + 1) * STATE_DIM],
+            &s.observation()[..]
+        );
+    }
+    // Full-speed pushes collide, so the seeded random recoveries must match too.
+    let mut collisions = 0;
+    for t in 0..40 {
+        let actions: Vec<f64> = (0..draws.len() * 3)
+            .map(|k| if (t + k) % 3 == 2 { -1.0 } else { 1.0 })
+            .collect();
+        venv.step_into(&actions, b.view()).unwrap();
+        for (i, s) in singles.iter_mut().enumerate() {
+            let info = s.step(&actions[3 * i..3 * i + 3]).unwrap();
+            collisions += usize::from(info.collided);
+            assert_eq!(b.coll[i], info.collided, "env {i} step {t}");
+            if info.terminated || info.truncated {
+                s.reset(None).unwrap();
+            }
+            assert_eq!(
+                &b.obs[i * STATE_DIM..(i + 1) * STATE_DIM],
+                &s.observation()[..],
+                "env {i} step {t}"
+            );
+        }
+    }
+    assert!(collisions > 0, "the pushes should collide at least once");
+    let err = venv.reset_seeds(&seeds[..2], &mut b.obs).unwrap_err();
+    assert!(matches!(err, EnvError::WrongLength { .. }), "{err:?}");
+}

@@ -190,6 +190,31 @@ impl VecEnv {
         Ok(obs)
     }
 
+    /// Resets env i with `seeds[i]` itself (not split): env i then plays the episode, and
+    /// the random stream, of `Env.reset(seeds[i])`. Returns the (N, 15) observation buffer.
+    ///
+    /// Raises:
+    ///     ShapeError when `len(seeds) != num_envs`.
+    fn reset_seeds<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Vec<u64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.len();
+        if seeds.len() != n {
+            return Err(shape_err("seeds", &format!("({n},)"), &[seeds.len()]));
+        }
+        let obs = self.obs.bind(py).clone();
+        {
+            let mut o = obs.try_readwrite()?;
+            let s = rw_2(&mut o, "obs", n)?;
+            let inner = &mut self.inner;
+            py.detach(|| inner.reset_seeds(&seeds, s))
+                .map_err(env_err)?;
+        }
+        Ok(obs)
+    }
+
     /// Starts env `index` at a given episode; returns its (15,) state.
     fn reset_to<'py>(
         &mut self,
