@@ -31,8 +31,9 @@ def record_mcap(
     scenario: str = "static",
     safety_filter: bool = False,
     safety_margin: float = 0.02,
+    draws: Sequence[int] | None = None,
 ) -> dict[str, Any]:
-    """Rolls out ``policy`` on the evaluation episodes of ``task`` and writes an MCAP file."""
+    """Rolls out ``policy`` on the evaluation episodes of ``task`` (or the listed draws) and writes an MCAP file."""
 
 def plan_demos_batch(
     states: _ArrayLike,

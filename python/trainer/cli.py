@@ -103,7 +103,8 @@ def eval_main(argv: list[str] | None = None) -> int:
     res = {**ev(pol), "eval/skipped_unreachable": list(ev.skipped)}
     print(json.dumps(res))
     if cfg.mcap is not None:
-        silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=min(10, cfg.episodes), seed=cfg.seed, max_steps=cfg.max_steps, **scene)
+        n = min(10, cfg.episodes)
+        silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=n, seed=cfg.seed, max_steps=cfg.max_steps, draws=list(ev.draws[:n]), **scene)
         print(f"wrote {cfg.mcap}")
     return 0
 

@@ -22,7 +22,7 @@ from trainer.checkpoint import CheckpointError
 from trainer.config import TrainConfig
 from trainer.demos import collect_policy_demos, plan_silp_demos
 from trainer.stay_rows import stay_rows
-from trainer.evaluate import Evaluator
+from trainer.evaluate import Evaluator, reachable_draws
 from trainer.logs import TensorBoard, plot_curves, write_csv
 from trainer.replay import Batch, ReplayBuffer
 from trainer.rollout import run_episodes
@@ -228,7 +228,9 @@ class Trainer:
         meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "epoch": self.epoch}
         ckpt_io.export_actor(self.agent.export_actor(), self.dir / "actor.safetensors", meta)
         if cfg.mcap_episodes > 0:
+            n = cfg.mcap_episodes
             silp.record_mcap(
                 str(self.dir / "policy.mcap"), self.policy(explore=False), task=cfg.task,
-                episodes=cfg.mcap_episodes, seed=cfg.eval_seed, max_steps=cfg.max_steps,
+                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps,
+                draws=list(reachable_draws(cfg.task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
             )

@@ -256,3 +256,24 @@ def test_prm_policy_reaches_most_goals(binary: Path, tmp_path: Path) -> None:
     # A found path is executed collision-free to the goal.
     s = re.search(r"success rate [0-9.]+ \((\d+)/20\), (\d+) collisions", proc.stdout)
     assert s is not None and int(s.group(1)) >= int(m.group(1)) - 1 and int(s.group(2)) == 0, proc.stdout
+
+
+def test_record_mcap_of_listed_draws_shows_their_goals(tmp_path: Path) -> None:
+    import numpy as np
+
+    import silp
+
+    out = tmp_path / "draws.mcap"
+    stats = silp.record_mcap(str(out), lambda o: np.zeros(3), task=2, episodes=2, seed=12345, max_steps=3, draws=[4, 0])
+    assert stats["episodes"] == 2 and stats["steps"] == 6
+    _, messages = read_mcap(out)
+    goals = []
+    for topic, _, m in messages:
+        if topic == "/scene":
+            p = next(e for e in m["entities"] if e["id"] == "goal")["spheres"][0]["pose"]["position"]
+            goals.append([p["x"], p["y"], p["z"]])
+    env = silp.Env(task=2)
+    want = [env.reset(silp.split_seed(12345, k))[12:15] for k in (4, 0)]
+    np.testing.assert_allclose(goals, want, atol=1e-12)
+    with pytest.raises(silp.InvalidInputError, match="episodes is 3 but draws lists 2"):
+        silp.record_mcap(str(tmp_path / "bad.mcap"), lambda o: np.zeros(3), task=2, episodes=3, draws=[4, 0])

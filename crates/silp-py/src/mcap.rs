@@ -13,14 +13,17 @@ use crate::errors::{env_err, silp_err};
 /// Rolls out `policy` on `episodes` episodes and writes them to an MCAP file that
 /// Foxglove opens (scene, arm, end-effector, joint states, per-step rewards).
 ///
-/// Episode i is the one env i of `VecEnv(task, num_envs=episodes, seed=seed)` gets after
-/// `reset(seed)`, so the recording shows the evaluation set of the trainer.
+/// Episode i is draw i of the seed, the one env i of `VecEnv(task, num_envs=episodes,
+/// seed=seed)` gets after `reset(seed)`; with `draws` it is draw `draws[i]` instead (what
+/// `Env.reset(split_seed(seed, draws[i]))` starts), so the recording can show the
+/// trainer's evaluation set of reachable draws.
 ///
 /// Args:
 ///     path: output file.
 ///     policy: callable mapping a (1, 15) float64 state array to a (1, 3) or (3,) action.
 ///     task, episodes, seed, max_steps, success_radius, scenario, safety_filter,
 ///     safety_margin: as for `VecEnv`.
+///     draws: the draw indices to record; `episodes` must equal their number.
 ///
 /// Returns:
 ///     dict with episodes, steps, successes, collisions.
@@ -28,7 +31,7 @@ use crate::errors::{env_err, silp_err};
 /// Raises:
 ///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
 #[pyfunction]
-#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02))]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02, draws=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn record_mcap<'py>(
     py: Python<'py>,
@@ -42,7 +45,18 @@ pub fn record_mcap<'py>(
     scenario: &str,
     safety_filter: bool,
     safety_margin: f64,
+    draws: Option<Vec<u64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let draws = match draws {
+        Some(d) if d.len() != episodes => {
+            return Err(silp_err(
+                "InvalidInputError",
+                format!("episodes is {episodes} but draws lists {} draws", d.len()),
+            ))
+        }
+        Some(d) => d,
+        None => (0..episodes as u64).collect(),
+    };
     if !policy.is_callable() {
         return Err(silp_err(
             "InvalidInputError",
@@ -63,8 +77,8 @@ pub fn record_mcap<'py>(
         safety_margin,
     )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
-    for i in 0..episodes {
-        let s = split_seed(seed, i as u64);
+    for (i, &k) in draws.iter().enumerate() {
+        let s = split_seed(seed, k);
         let mut env = ReachEnv::new(cfg.clone(), s).map_err(env_err)?;
         env.reset(Some(s)).map_err(env_err)?;
         log.begin_episode(&env).map_err(env_err)?;
