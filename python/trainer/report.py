@@ -9,7 +9,10 @@ algo, method) are seeds of one row. It writes:
   seeds, population std, and the number of seeds), training wall time, environment steps,
   and the paper's numbers beside ours (:mod:`trainer.paper`). The CSV has one row per
   (method, task).
-- ``table.md``: one line per (task, algo, method) with epochs and updates as well.
+- ``table.md``: one line per (task, algo, method) with epochs and updates as well, the mean
+  of the last five evaluations, the best one, and the environment steps to the first
+  evaluation at or above ``--reach`` (default 90 %; issue 4 compares SILP's steps to 90 %
+  with the baselines'), averaged over the seeds that got there.
 - ``fig4_task{T}.png``: the paper's Fig. 4 for task T, success rate and accumulated
   environment steps over epochs, mean with a ±std band over seeds, one line per method;
   ``curves.png`` has every task, one row each.
@@ -61,10 +64,30 @@ def _eval_set(cfg: dict) -> str:
     return f"{n} reachable draws" if cfg.get("eval_reachable_only", False) else f"first {n} draws"
 
 
-def table(groups) -> str:
+REACH = 0.9
+"""Default success rate whose first crossing :func:`first_reach` reports."""
+
+
+def first_reach(rows: list[dict], threshold: float) -> tuple[int, float] | None:
+    """(epoch, accumulated env steps) of the first evaluation with success >= ``threshold``."""
+    for r in rows:
+        if r["eval/success_rate"] >= threshold - 1e-9:
+            return int(r["epoch"]), r["env_steps"]
+    return None
+
+
+def _reach_cell(runs, threshold: float) -> str:
+    hits = [h for h in (first_reach(r, threshold) for _, r in runs) if h is not None]
+    if not hits:
+        return f"never (0/{len(runs)})"
+    return f"{np.mean([s for _, s in hits]):,.0f} ({len(hits)}/{len(runs)})"
+
+
+def table(groups, threshold: float = REACH) -> str:
     lines = [
-        "| task | method | seeds | epochs | final success (%) | wall time (min) | env steps | updates |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "| task | method | seeds | epochs | final success (%) | last 5 evals (%) | best (%) | "
+        f"env steps to ≥ {100 * threshold:g} % (seeds) | wall time (min) | env steps | updates |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (task, algo, method), runs in sorted(groups.items()):
         sr = np.array([100 * r[-1]["eval/success_rate"] for _, r in runs])
@@ -72,10 +95,15 @@ def table(groups) -> str:
         steps = np.array([r[-1]["env_steps"] for _, r in runs])
         upd = np.array([r[-1]["updates"] for _, r in runs])
         ep = int(min(r[-1]["epoch"] for _, r in runs))
+        last5 = np.mean([[100 * x["eval/success_rate"] for x in r[-5:]] for _, r in runs])
+        best = np.mean([max(100 * x["eval/success_rate"] for x in r) for _, r in runs])
         std = f" ± {sr.std():.1f}" if len(sr) > 1 else ""
         lines.append(
-            f"| {task} | {algo.upper()}-{method} | {len(runs)} | {ep} | {sr.mean():.1f}{std} | {wall.mean():.1f} | {steps.mean():,.0f} | {upd.mean():,.0f} |"
+            f"| {task} | {algo.upper()}-{method} | {len(runs)} | {ep} | {sr.mean():.1f}{std} | {last5:.1f} | {best:.1f} | "
+            f"{_reach_cell(runs, threshold)} | {wall.mean():.1f} | {steps.mean():,.0f} | {upd.mean():,.0f} |"
         )
+    lines += ["", "last 5 evals and best: per seed, then averaged over seeds; env steps to the threshold: "
+              "mean over the seeds that reached it (how many of them in brackets)."]
     return "\n".join(lines)
 
 
@@ -91,8 +119,10 @@ def _mean_std(x) -> tuple[float, float]:
     return float(a.mean()), float(a.std())
 
 
-def table1_rows(groups) -> list[dict]:
-    """One dict per (method, task) of Table I, ours and the paper's; tasks are those with runs."""
+def table1_rows(groups, threshold: float = REACH) -> list[dict]:
+    """One dict per (method, task) of Table I, ours and the paper's; tasks are those with runs.
+    ``reached`` counts the seeds whose evaluation got to ``threshold`` and ``steps_to_reach_mean``
+    averages their env steps at the first such evaluation (None where none did)."""
     tasks = sorted({k[0] for k in groups})
     labels = list(TABLE_I) + sorted({row_label(a, m) for _, a, m in groups} - set(TABLE_I))
     by_label = {(row_label(a, m), t): runs for (t, a, m), runs in groups.items()}
@@ -110,12 +140,15 @@ def table1_rows(groups) -> list[dict]:
                 row["wall_s_mean"], row["wall_s_std"] = _mean_std([x["wall_s"] for x in last])
                 row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
                 row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
+                hits = [h for h in (first_reach(r, threshold) for _, r in runs) if h is not None]
+                row["reached"] = len(hits)
+                row["steps_to_reach_mean"] = float(np.mean([s for _, s in hits])) if hits else None
             out.append(row)
     return out
 
 
 CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
-               "env_steps_mean", "env_steps_std", "updates_mean", "paper_success", "paper_hours"]
+               "env_steps_mean", "env_steps_std", "updates_mean", "reached", "steps_to_reach_mean", "paper_success", "paper_hours"]
 
 
 def write_table1_csv(rows: list[dict], path: Path) -> None:
@@ -215,7 +248,10 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="silp-train report", description=__doc__.splitlines()[0])
     p.add_argument("runs", type=Path, help="folder holding run folders (searched recursively)")
     p.add_argument("--out", type=Path, default=None, help="where the tables and figures go (default: RUNS)")
+    p.add_argument("--reach", type=float, default=REACH, help="success rate whose first crossing table.md and table1.csv report (default 0.9)")
     a = p.parse_args(argv)
+    if not 0 < a.reach <= 1:
+        p.error(f"--reach must be in (0, 1], got {a.reach}")
     out = a.out or a.runs
     try:
         groups = load_runs(a.runs)
@@ -226,8 +262,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"silp-train report: no runs (metrics.csv + config.json) under {a.runs}", file=sys.stderr)
         return 1
     out.mkdir(parents=True, exist_ok=True)
-    (out / "table.md").write_text(table(groups) + "\n")
-    rows = table1_rows(groups)
+    (out / "table.md").write_text(table(groups, a.reach) + "\n")
+    rows = table1_rows(groups, a.reach)
     md = table1_markdown(rows, groups)
     (out / "table1.md").write_text(md + "\n")
     write_table1_csv(rows, out / "table1.csv")

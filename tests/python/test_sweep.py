@@ -204,7 +204,7 @@ def test_report_table1_from_known_metrics(tmp_path):
     _hand_made_run(runs, 2, "sac", "silp", 1, {"eval/success_rate": 0.7, "wall_s": 180.0, "env_steps": 3000})
     _hand_made_run(runs, 1, "ddpg", "her", 0, {"eval/success_rate": 0.25, "wall_s": 30.0, "env_steps": 500})
     _hand_made_run(runs, 2, "sac", "bc", 0, {"eval/success_rate": 0.125, "wall_s": 6.0, "env_steps": 0})
-    p = cli("report", str(runs), "--out", str(tmp_path / "rep"))
+    p = cli("report", str(runs), "--out", str(tmp_path / "rep"), "--reach", "0.6")
     assert p.returncode == 0, p.stderr
     rep = tmp_path / "rep"
     md = (rep / "table1.md").read_text()
@@ -214,16 +214,24 @@ def test_report_table1_from_known_metrics(tmp_path):
     assert "| DDPG-HER | 25.0 ± 0.0 (n=1) | 88.6 | 0.5 | 13.0 | 500 | — | 79.4 | — | 14.95 | — |" in md
     assert lines["BC"].startswith("| BC | — | 87.5 | — | — | — | 12.5 ± 0.0 (n=1) | 72.5 |")
     assert list(lines)[1:8] == ["DDPG-baseline", "DDPG-HER", "DDPG-SILP", "SAC-baseline", "SAC-HER", "SAC-SILP", "BC"]
-    assert "Budget per run: 40 epochs × 10 episodes, 64 updates/epoch, 100 evaluation episodes" in md
+    assert "Budget per run: 40 epochs × 10 episodes, 64 updates/epoch, evaluation on the first 100 draws" in md
     with (rep / "table1.csv").open(newline="") as f:
         table = {(r["method"], int(r["task"])): r for r in csv.DictReader(f)}
     silp = table[("SAC-SILP", 2)]
     assert (int(silp["seeds"]), float(silp["success_mean"]), float(silp["success_std"])) == (2, 60.0, 10.0)
     assert (float(silp["wall_s_mean"]), float(silp["env_steps_mean"]), float(silp["paper_success"])) == (120.0, 2000.0, 97.6)
     assert table[("SAC-baseline", 1)]["seeds"] == "0" and table[("SAC-baseline", 1)]["paper_success"] == "97.6"
+    # --reach 0.6: only SILP seed 1 gets there, at its epoch-40 evaluation (3000 steps)
+    assert (silp["reached"], float(silp["steps_to_reach_mean"])) == ("1", 3000.0)
+    assert table[("DDPG-HER", 1)]["reached"] == "0" and table[("DDPG-HER", 1)]["steps_to_reach_mean"] == ""
+    detail = (rep / "table.md").read_text()
+    # final, mean of the last 5 (both rows of each seed), best, steps to 60 %
+    assert "| 2 | SAC-silp | 2 | 40 | 60.0 ± 10.0 | 35.0 | 60.0 | 3,000 (1/2) | 2.0 | 2,000 | 2,560 |" in detail
+    assert "| 1 | DDPG-her | 1 | 40 | 25.0 | 17.5 | 25.0 | never (0/1) |" in detail
+    assert "env steps to ≥ 60 % (seeds)" in detail
     for png in ("fig4_task1.png", "fig4_task2.png", "curves.png"):
         assert (rep / png).stat().st_size > 1000, png
-    assert (rep / "table.md").read_text().count("\n") == 2 + 3
+    assert (rep / "table.md").read_text().count("\n") == 2 + 3 + 2
 
 
 def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
