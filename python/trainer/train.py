@@ -17,6 +17,7 @@ import torch
 
 import silp
 from trainer import checkpoint as ckpt_io
+from trainer import provenance
 from trainer.agent import Agent
 from trainer.checkpoint import CheckpointError
 from trainer.config import TrainConfig
@@ -177,6 +178,12 @@ class Trainer:
         ev = self.evaluator
         eval_set = {"task": cfg.task, "seed": cfg.eval_seed, "reachable_only": cfg.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
         (self.dir / "eval_set.json").write_text(json.dumps(eval_set))
+        changed = provenance.record(self.dir, self.epoch)
+        if changed:
+            print(
+                f"warning: resuming {self.dir.name} at epoch {self.epoch} under a different build ({', '.join(changed)} changed; "
+                "environment.json has both): from here the run may differ from an unbroken one", file=sys.stderr,
+            )
         if cfg.method == "bc" and self.demos is not None and len(self.demos) == 0:
             self.demos.add_episode(*collect_policy_demos(cfg))
         tb = TensorBoard(self.dir / "tb")

@@ -56,6 +56,8 @@ def test_methods_train_end_to_end(tmp_path, algo, method):
     assert cfg["method"] == method and cfg["lambda2"] == 0.03125
     eval_set = json.loads((run / "eval_set.json").read_text())
     assert eval_set["reachable_only"] and len(eval_set["draws"]) == 8 and eval_set["skipped_unreachable"] == [3]
+    (env,) = json.loads((run / "environment.json").read_text())
+    assert env["epoch"] == 0 and env["torch"] == torch.__version__ and env["numpy"] == np.__version__
     if method == "silp":
         assert int(rows[-1]["demos"]) > 0
 
@@ -404,10 +406,27 @@ def test_killed_and_resumed_run_matches_unbroken(tmp_path):
     a = metrics(tmp_path / "full" / "task2_ddpg_her_s0")
     b = metrics(tmp_path / "cut" / "task2_ddpg_her_s0")
     assert len(a) == len(b) == 2
+    starts = json.loads((tmp_path / "cut" / "task2_ddpg_her_s0" / "environment.json").read_text())
+    assert [e["epoch"] for e in starts] == [0, 2] and starts[0]["torch"] == starts[1]["torch"]
     for x, y in zip(a, b):
         for k in x:
             if k not in ("wall_s", "updates_per_s", "planner_s"):
                 assert x[k] == y[k], (k, x[k], y[k])
+
+
+def test_environment_record_flags_a_resume_under_another_build(tmp_path):
+    from trainer import provenance
+
+    assert provenance.record(tmp_path, 0) == []
+    entries = json.loads((tmp_path / "environment.json").read_text())
+    entries[-1]["torch"] = "0.0.1"
+    (tmp_path / "environment.json").write_text(json.dumps(entries))
+    assert provenance.record(tmp_path, 50) == ["torch"]
+    assert provenance.record(tmp_path, 100) == []
+    assert [e["epoch"] for e in json.loads((tmp_path / "environment.json").read_text())] == [0, 50, 100]
+    # the repository's own commit, when run from a checkout
+    commit = provenance.source_commit()
+    assert commit is None or len(commit.split("+")[0]) == 40
 
 
 def test_resume_rejects_other_config_and_corrupt_files(tmp_path):
