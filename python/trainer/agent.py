@@ -72,7 +72,7 @@ class Agent:
         self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.critic_lr, fused=True)
         self.log_alpha = torch.zeros(1, device=device, requires_grad=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
-        self.target_entropy = -float(ACT)
+        self.target_entropy = float(cfg.target_entropy)
         self.norm = Normalizer(OBS, cfg.obs_norm, device)
 
     # ---- acting -------------------------------------------------------------------------

@@ -20,7 +20,7 @@ LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
-    "eval_reachable_only": False,
+    "eval_reachable_only": False, "target_entropy": -3.0,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -83,7 +83,12 @@ class TrainConfig:
     critic_lr: float = 1e-3
     """Critic learning rate (IJCNN 2020)."""
     alpha_lr: float = 1e-3
-    """SAC entropy-temperature learning rate (auto-tuned, target entropy -3)."""
+    """SAC entropy-temperature learning rate (auto-tuned towards ``target_entropy``)."""
+    target_entropy: float = -3.0
+    """SAC's entropy target for the auto-tuned temperature, in nats: -dim(A) = -3 is the
+    usual choice (Haarnoja et al. 2018b) and the default; lower asks for a narrower policy
+    (about ``exp(target/3 - 1.42)`` pre-tanh std per joint), so that the deterministic
+    action evaluation uses has to do what the exploration noise did (ours)."""
     obs_norm: bool = False
     """Normalise observations by their running mean/std (HER baselines' normaliser, std floor
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
@@ -193,6 +198,8 @@ class TrainConfig:
             raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
         if self.q_filter_return not in FILTER_RETURNS:
             raise ConfigError(f"unknown q_filter_return {self.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
+        if not math.isfinite(self.target_entropy):
+            raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):

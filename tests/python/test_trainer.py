@@ -448,6 +448,8 @@ def test_config_validation():
         TrainConfig(method="bc").validate()
     with pytest.raises(ConfigError, match="her"):
         TrainConfig(method="her", n_step=3).validate()
+    with pytest.raises(ConfigError, match="target_entropy"):
+        TrainConfig(target_entropy=float("nan")).validate()
     # A config.json from before a setting existed reads back as the run behaved then.
     old = json.loads(TrainConfig().to_json())
     del old["goal_delta"], old["n_step"]
