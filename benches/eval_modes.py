@@ -3,7 +3,9 @@ and with the stochastic SAC policy (actions sampled from the tanh-Gaussian), to 
 much of a policy's failure is a deterministic stall that sampling escapes.
 
 Usage: python benches/eval_modes.py RUN_DIR [--episodes 100] [--seed 0]
-(RUN_DIR holds config.json and actor.safetensors of a SAC run.) Prints one JSON line.
+(RUN_DIR holds config.json and actor.safetensors of a SAC run.) The episodes are the run's
+own evaluation set: its reachable draws where the run used them (``eval_reachable_only``),
+else the first draws. Prints one JSON line.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import torch
 import silp
 from trainer.checkpoint import load_actor
 from trainer.config import TrainConfig
+from trainer.evaluate import reachable_draws
 
 
 def main() -> None:
@@ -33,10 +36,11 @@ def main() -> None:
     actor = load_actor(a.run / "actor.safetensors")
     env = silp.Env(task=cfg.task, seed=0, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
     torch.manual_seed(a.seed)
-    out = {"run": str(a.run), "episodes": a.episodes}
+    draws = list(reachable_draws(cfg.task, a.episodes, cfg.eval_seed)[0]) if cfg.eval_reachable_only else list(range(a.episodes))
+    out = {"run": str(a.run), "episodes": a.episodes, "reachable_only": cfg.eval_reachable_only}
     for mode in ("deterministic", "stochastic"):
         success = 0
-        for ep in range(a.episodes):
+        for ep in draws:
             obs = env.reset(silp.split_seed(cfg.eval_seed, ep))
             while True:
                 with torch.no_grad():
