@@ -54,10 +54,11 @@ def environment() -> dict:
 def record(run_dir: Path, epoch: int) -> list[str]:
     """Appends ``{"epoch": epoch, **environment()}`` to ``run_dir/environment.json`` (a
     JSON list, rewritten atomically) and returns, for a resume, the fields in
-    :data:`COMPARED` that differ from the previous entry (empty when none do)."""
+    :data:`COMPARED` that differ from the previous entry (empty when none do). A start at
+    epoch 0 begins a new list (a run folder left by a start that never checkpointed)."""
     path = run_dir / "environment.json"
     entries: list[dict] = []
-    if path.exists():
+    if path.exists() and epoch > 0:
         try:
             loaded = json.loads(path.read_text())
             entries = loaded if isinstance(loaded, list) else []

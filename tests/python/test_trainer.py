@@ -418,7 +418,9 @@ def test_environment_record_flags_a_resume_under_another_build(tmp_path):
     from trainer import provenance
 
     assert provenance.record(tmp_path, 0) == []
+    assert provenance.record(tmp_path, 0) == []  # a fresh start replaces what an aborted one left
     entries = json.loads((tmp_path / "environment.json").read_text())
+    assert len(entries) == 1
     entries[-1]["torch"] = "0.0.1"
     (tmp_path / "environment.json").write_text(json.dumps(entries))
     assert provenance.record(tmp_path, 50) == ["torch"]
