@@ -76,8 +76,13 @@ def first_reach(rows: list[dict], threshold: float) -> tuple[int, float] | None:
     return None
 
 
+def _reach_hits(runs, threshold: float) -> list[tuple[int, float]]:
+    """:func:`first_reach` of every seed that got to ``threshold``."""
+    return [h for h in (first_reach(r, threshold) for _, r in runs) if h is not None]
+
+
 def _reach_cell(runs, threshold: float) -> str:
-    hits = [h for h in (first_reach(r, threshold) for _, r in runs) if h is not None]
+    hits = _reach_hits(runs, threshold)
     if not hits:
         return f"never (0/{len(runs)})"
     return f"{np.mean([s for _, s in hits]):,.0f} ({len(hits)}/{len(runs)})"
@@ -140,7 +145,7 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
                 row["wall_s_mean"], row["wall_s_std"] = _mean_std([x["wall_s"] for x in last])
                 row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
                 row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
-                hits = [h for h in (first_reach(r, threshold) for _, r in runs) if h is not None]
+                hits = _reach_hits(runs, threshold)
                 row["reached"] = len(hits)
                 row["steps_to_reach_mean"] = float(np.mean([s for _, s in hits])) if hits else None
             out.append(row)

@@ -1,0 +1,60 @@
+"""How an exported actor fails on its evaluation set: for every failed episode, the steps
+run, the collisions, the final and closest TCP-goal distance and the largest action
+component at the end (0 means the policy sits at a fixed point: a stall).
+
+Usage: python benches/failure_modes.py ACTOR.safetensors [--task 2] [--episodes 100] [--all-draws]
+Plays the reachable draws of seed 12345 (the trainer's default set) unless --all-draws.
+Prints one JSON line per failed episode, then one summary line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import torch
+
+import silp
+from trainer.checkpoint import load_actor
+from trainer.evaluate import reachable_draws
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("actor")
+    p.add_argument("--task", type=int, default=2)
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=12345)
+    p.add_argument("--all-draws", action="store_true")
+    p.add_argument("--near", type=float, default=0.10, help="a stall this close to the goal (m) counts as near")
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    actor = load_actor(a.actor)
+    draws = list(range(a.episodes)) if a.all_draws else list(reachable_draws(a.task, a.episodes, a.seed)[0])
+    env = silp.Env(task=a.task)
+    kinds = {"near_stall": 0, "far_stall": 0, "collision_loop": 0}
+    for k in draws:
+        obs = env.reset(silp.split_seed(a.seed, k))
+        collisions, closest = 0, np.inf
+        for t in range(env.max_steps):
+            with torch.no_grad():
+                act = actor(torch.as_tensor(obs[None], dtype=torch.float32))[0].numpy().astype(np.float64)
+            obs, _r, term, trunc, coll, success, _clip = env.step(act)
+            collisions += bool(coll)
+            dist = float(np.linalg.norm(obs[3:6] - obs[12:15]))
+            closest = min(closest, dist)
+            if term or trunc:
+                break
+        if success:
+            continue
+        a_max = float(np.abs(act).max())
+        kind = "collision_loop" if collisions > 1 else ("near_stall" if dist < a.near else "far_stall")
+        kinds[kind] += 1
+        print(json.dumps({"draw": k, "steps": t + 1, "collisions": collisions, "final_dist": round(dist, 4),
+                          "closest_dist": round(closest, 4), "action_max_at_end": round(a_max, 5), "kind": kind}))
+    print(json.dumps({"actor": a.actor, "episodes": len(draws), "failures": sum(kinds.values()), **kinds}))
+
+
+if __name__ == "__main__":
+    main()
