@@ -1,6 +1,9 @@
 """How an exported actor fails on its evaluation set: for every failed episode, the steps
 run, the collisions, the final and closest TCP-goal distance and the largest action
-component at the end (0 means the policy sits at a fixed point: a stall).
+component at the end (0 means the policy sits at a fixed point: a stall), and whether one
+collision-free step (an action on a grid of --grid points per joint over [-1, 1]) from the
+final state lands in the goal ball: ``one_step_to_goal`` true means the goal was one action
+away and the policy did not take it.
 
 Usage: python benches/failure_modes.py ACTOR.safetensors [--task 2] [--episodes 100] [--all-draws]
 Plays the reachable draws of seed 12345 (the trainer's default set) unless --all-draws.
@@ -18,6 +21,7 @@ import torch
 import silp
 from trainer.checkpoint import load_actor
 from trainer.evaluate import reachable_draws
+from trainer.model_features import ACTION_SCALE
 
 
 def main() -> None:
@@ -27,6 +31,7 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--all-draws", action="store_true")
+    p.add_argument("--grid", type=int, default=11, help="actions per joint of the one-step probe")
     p.add_argument("--near", type=float, default=0.10, help="a stall this close to the goal (m) counts as near")
     a = p.parse_args()
     torch.set_num_threads(1)
@@ -34,6 +39,9 @@ def main() -> None:
     draws = list(range(a.episodes)) if a.all_draws else list(reachable_draws(a.task, a.episodes, a.seed)[0])
     env = silp.Env(task=a.task)
     kinds = {"near_stall": 0, "far_stall": 0, "collision_loop": 0}
+    one_step = dict.fromkeys(kinds, 0)
+    grid = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, a.grid)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    lower, upper = env.robot.active_limits[:, 0], env.robot.active_limits[:, 1]
     for k in draws:
         obs = env.reset(silp.split_seed(a.seed, k))
         collisions, closest = 0, np.inf
@@ -51,9 +59,26 @@ def main() -> None:
         a_max = float(np.abs(act).max())
         kind = "collision_loop" if collisions > 1 else ("near_stall" if dist < a.near else "far_stall")
         kinds[kind] += 1
+        reach = one_step_reach(env, obs, grid, lower, upper)
+        one_step[kind] += reach
         print(json.dumps({"draw": k, "steps": t + 1, "collisions": collisions, "final_dist": round(dist, 4),
-                          "closest_dist": round(closest, 4), "action_max_at_end": round(a_max, 5), "kind": kind}))
-    print(json.dumps({"actor": a.actor, "episodes": len(draws), "failures": sum(kinds.values()), **kinds}))
+                          "closest_dist": round(closest, 4), "action_max_at_end": round(a_max, 5), "kind": kind,
+                          "one_step_to_goal": reach}))
+    print(json.dumps({"actor": a.actor, "episodes": len(draws), "failures": sum(kinds.values()), **kinds,
+                      "one_step_to_goal": one_step}))
+
+
+def one_step_reach(env: silp.Env, obs: np.ndarray, grid: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Whether some action of ``grid`` takes the arm from ``obs`` into the goal ball without
+    a collision (the env's own checks: next state against the box, the table and the
+    workspace; joints clamped to their limits as the env does)."""
+    goal, radius = obs[12:15], env.success_radius
+    for act in grid:
+        joints = np.clip(obs[:3] + ACTION_SCALE * act, lower, upper)
+        if np.linalg.norm(env.robot.tcp(joints) - goal) < radius and not env.collides(joints):
+            return True
+    return False
+
 
 
 if __name__ == "__main__":

@@ -95,20 +95,28 @@ class Agent:
         qs = [c(obs, act) for c in critics]
         return torch.min(qs[0], qs[1]) if len(qs) == 2 else qs[0]
 
+    @torch.no_grad()
+    def td_target(self, b: TensorBatch, alpha: torch.Tensor) -> torch.Tensor:
+        """The critics' regression target ``r + gamma^k (1 - done) Q'(s', a')`` (soft, with
+        ``-alpha log pi(a'|s')``, for SAC), capped at ``cfg.q_target_max`` when it is set."""
+        if self.sac:
+            a2, logp2, _ = self.actor.sample(b.next_obs)
+            q_next = self.q_min(self.critics_target, b.next_obs, a2) - alpha * logp2
+        else:
+            assert self.actor_target is not None
+            q_next = self.critics_target[0](b.next_obs, self.actor_target(b.next_obs))
+        y = b.rew + torch.pow(self.cfg.gamma, b.steps) * (1.0 - b.done) * q_next
+        if self.cfg.q_target_max is not None:
+            y = y.clamp(max=self.cfg.q_target_max)
+        return y
+
     def update(self, batch: Batch, n_demo: int = 0) -> dict[str, float]:
         """One gradient step on ``batch``; its last ``n_demo`` rows are demonstrations."""
         b = to_tensors(batch, self.device)
         b = b._replace(obs=self.norm(b.obs), next_obs=self.norm(b.next_obs))
         cfg = self.cfg
         alpha = self.log_alpha.exp().detach()
-        with torch.no_grad():
-            if self.sac:
-                a2, logp2, _ = self.actor.sample(b.next_obs)
-                q_next = self.q_min(self.critics_target, b.next_obs, a2) - alpha * logp2
-            else:
-                assert self.actor_target is not None
-                q_next = self.critics_target[0](b.next_obs, self.actor_target(b.next_obs))
-            y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * q_next
+        y = self.td_target(b, alpha)
         critic_loss = sum(((c(b.obs, b.act) - y) ** 2).mean() for c in self.critics)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()

@@ -20,7 +20,7 @@ LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
-    "eval_reachable_only": False, "target_entropy": -3.0,
+    "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -89,6 +89,12 @@ class TrainConfig:
     usual choice (Haarnoja et al. 2018b) and the default; lower asks for a narrower policy
     (about ``exp(target/3 - 1.42)`` pre-tanh std per joint), so that the deterministic
     action evaluation uses has to do what the exploration noise did (ours)."""
+    q_target_max: float | None = None
+    """Cap on the critics' TD targets: the largest return the task's reward allows. With
+    the paper's reward that is 1 (the +1 of the step into the goal ball ends the episode;
+    every other reward is <= 0), so ``--q-target-max 1`` only removes overestimates, as
+    HER's clipping of targets to ``[-1/(1-gamma), 0]`` does (Andrychowicz et al. 2017,
+    App. A). None (default, the paper): no cap (ours)."""
     obs_norm: bool = False
     """Normalise observations by their running mean/std (HER baselines' normaliser, std floor
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
@@ -198,6 +204,8 @@ class TrainConfig:
             raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
         if self.q_filter_return not in FILTER_RETURNS:
             raise ConfigError(f"unknown q_filter_return {self.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
+        if self.q_target_max is not None and not math.isfinite(self.q_target_max):
+            raise ConfigError(f"q_target_max must be finite (or None, no cap), got {self.q_target_max}")
         if not math.isfinite(self.target_entropy):
             raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
         if self.matmul_precision not in PRECISIONS:

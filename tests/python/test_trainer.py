@@ -321,6 +321,31 @@ def test_reward_model_critic_starts_from_the_env_reward():
     assert (np.abs(g[inside]) == 0).all() and (np.linalg.norm(g[~inside], axis=1) > 0).all()
 
 
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+def test_q_target_max_caps_only_the_targets_above_it(algo):
+    """``q_target_max`` clamps the TD target from above and leaves every target below the cap
+    as the uncapped agent computes it (same weights, same sampled next action)."""
+    from trainer.agent import Agent, TensorBatch
+
+    n = 64
+    rng = np.random.default_rng(0)
+    f = lambda *shape: torch.as_tensor(rng.normal(size=shape), dtype=torch.float32)  # noqa: E731
+    rew = torch.linspace(-3.0, 3.0, n)
+    b = TensorBatch(f(n, 15), f(n, 3).tanh(), rew, f(n, 15), (torch.arange(n) % 3 == 0).float(),
+                    torch.ones(n), torch.full((n,), -np.inf))
+    caps = {}
+    for cap in (None, 1.0):
+        torch.manual_seed(7)
+        agent = Agent(TrainConfig(algo=algo, hidden=(32, 32), q_target_max=cap), torch.device("cpu"))
+        torch.manual_seed(8)
+        caps[cap] = agent.td_target(b, agent.log_alpha.exp())
+    free, capped = caps[None], caps[1.0]
+    above = free > 1.0
+    assert 5 < above.sum() < n - 5
+    assert (capped[above] == 1.0).all()
+    assert torch.equal(capped[~above], free[~above])
+
+
 def test_goal_delta_folds_into_the_exported_actor(tmp_path):
     from trainer.agent import Agent
 
@@ -452,6 +477,8 @@ def test_config_validation():
         TrainConfig(method="her", n_step=3).validate()
     with pytest.raises(ConfigError, match="target_entropy"):
         TrainConfig(target_entropy=float("nan")).validate()
+    with pytest.raises(ConfigError, match="q_target_max"):
+        TrainConfig(q_target_max=float("inf")).validate()
     # A config.json from before a setting existed reads back as the run behaved then.
     old = json.loads(TrainConfig().to_json())
     del old["goal_delta"], old["n_step"]

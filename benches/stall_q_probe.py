@@ -1,0 +1,59 @@
+"""What the critics of a run think at its near-goal stalls: for every ``near_stall`` line of
+``benches/failure_modes.py``'s output, replay the episode with the run's checkpointed actor,
+then score a grid of actions at the final state with the twin-critic minimum.
+
+Usage: python benches/stall_q_probe.py RUN_DIR FAILURES.jsonl [--grid 21]
+(FAILURES.jsonl: ``python benches/failure_modes.py RUN_DIR/actor.safetensors > FAILURES.jsonl``.)
+Prints one JSON line per stall: Q of the policy's action, the largest Q on the grid, the
+largest Q among the grid actions that land in the goal ball without a collision (their
+true Q is +1: the step ends the episode), and whether the grid's argmax is one of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import torch
+
+import silp
+from trainer.checkpoint import load_agent
+from trainer.model_features import ACTION_SCALE
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("run_dir")
+    p.add_argument("failures")
+    p.add_argument("--grid", type=int, default=21)
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    cfg, agent = load_agent(a.run_dir)
+    env = silp.Env(task=cfg.task)
+    lower, upper = env.robot.active_limits[:, 0], env.robot.active_limits[:, 1]
+    grid = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, a.grid)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    for line in open(a.failures):
+        d = json.loads(line)
+        if d.get("kind") != "near_stall":
+            continue
+        obs = env.reset(silp.split_seed(cfg.eval_seed, d["draw"]))
+        for _ in range(env.max_steps):
+            with torch.no_grad():
+                act = agent.actor(torch.as_tensor(obs[None], dtype=torch.float32))[0].numpy().astype(np.float64)
+            obs, _r, term, trunc, _c, _s, _clip = env.step(act)
+            if term or trunc:
+                break
+        joints = np.clip(obs[:3] + ACTION_SCALE * grid, lower, upper)
+        reach = np.array([np.linalg.norm(env.robot.tcp(j) - obs[12:15]) < env.success_radius and not env.collides(j) for j in joints])
+        o = torch.as_tensor(np.repeat(obs[None], len(grid), 0), dtype=torch.float32)
+        with torch.no_grad():
+            q = agent.q_min(agent.critics, o, torch.as_tensor(grid, dtype=torch.float32)).numpy()
+            q_pi = agent.q_min(agent.critics, o[:1], agent.actor(o[:1])).item()
+        print(json.dumps({"draw": d["draw"], "final_dist": d["final_dist"], "q_policy": round(q_pi, 3),
+                          "q_max_grid": round(float(q.max()), 3), "q_max_reaching": round(float(q[reach].max()), 3) if reach.any() else None,
+                          "reaching_actions": int(reach.sum()), "argmax_reaches": bool(reach[q.argmax()])}))
+
+
+if __name__ == "__main__":
+    main()
