@@ -21,6 +21,7 @@ LEGACY = {
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
+    "greedy_episodes": 0,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -119,6 +120,11 @@ class TrainConfig:
     """Add the zero-action row ``(s, 0, r(s), s)`` (f_s(s, 0) = s, no collision check needed)
     for this fraction of each episode's visited states to the replay buffer
     (trainer/stay_rows.py; ours). 0 is off. One-step targets only (n_step 1)."""
+    greedy_episodes: int = 0
+    """After the random phase, the last this many of each epoch's episodes run the
+    deterministic policy (the one evaluation uses) instead of the exploring one, so the
+    states it comes to rest in enter the replay buffer and the actor and critics train
+    there (ours). 0 (default, the paper): every episode explores."""
     matmul_precision: str = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
@@ -221,6 +227,8 @@ class TrainConfig:
             raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.demo_batch}")
         if self.method == "bc" and not self.bc_policies:
             raise ConfigError("method bc needs --bc-policies (actor .safetensors files of trained runs)")
+        if not 0 <= self.greedy_episodes <= self.episodes_per_epoch:
+            raise ConfigError(f"greedy_episodes must be in [0, episodes_per_epoch = {self.episodes_per_epoch}], got {self.greedy_episodes}")
         if not (math.isfinite(self.stay_fraction) and 0 <= self.stay_fraction <= 1):
             raise ConfigError(f"stay_fraction must be in [0, 1], got {self.stay_fraction}")
         if self.stay_fraction > 0 and self.n_step > 1:

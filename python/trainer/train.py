@@ -103,14 +103,27 @@ class Trainer:
     def policy(self, explore: bool):
         return lambda obs: self.agent.act(obs, explore, self.rng)
 
+    def behaviour_policy(self):
+        """What collects this epoch's episodes: uniform random actions in the random phase,
+        then the exploring policy, with the last ``greedy_episodes`` envs acting
+        deterministically."""
+        cfg = self.cfg
+        if self.epoch < cfg.random_epochs:
+            return lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))
+        if not cfg.greedy_episodes:
+            return self.policy(explore=True)
+        k = cfg.greedy_episodes
+
+        def pol(obs: np.ndarray) -> np.ndarray:
+            a = self.agent.act(obs, True, self.rng)
+            a[-k:] = self.agent.act(obs[-k:], False, self.rng)
+            return a
+
+        return pol
+
     def collect(self) -> float:
         cfg = self.cfg
-        random_phase = self.epoch < cfg.random_epochs
-        if random_phase:
-            pol = lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))  # noqa: E731
-        else:
-            pol = self.policy(explore=True)
-        e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), pol)
+        e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), self.behaviour_policy())
         stay_rng = np.random.default_rng(silp.split_seed(cfg.seed ^ 0x57A7, self.epoch))
         for i in range(len(e.length)):
             episode = e.episode(i)

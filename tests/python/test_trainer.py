@@ -174,6 +174,31 @@ def test_stay_rows_are_the_models_zero_action_step(tmp_path):
         TrainConfig(stay_fraction=0.1, n_step=3).validate()
 
 
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+def test_greedy_episodes_act_deterministically(tmp_path, algo):
+    """With ``greedy_episodes = 3`` the last 3 of the epoch's 10 envs get the deterministic
+    action evaluation uses and the other 7 explore; after a full epoch the buffer holds
+    those greedy steps (replayed: the same actions from the same states)."""
+    cfg = TrainConfig(algo=algo, hidden=(16,), updates_per_epoch=1, out=tmp_path, progress=False, random_epochs=0, greedy_episodes=3)
+    t = Trainer(cfg)
+    obs = silp.VecEnv(task=2, num_envs=10, seed=4).reset()
+    greedy = t.agent.act(obs, False, np.random.default_rng(0))
+    a = t.behaviour_policy()(obs)
+    np.testing.assert_array_equal(a[-3:], greedy[-3:])
+    assert (np.abs(a[:7] - greedy[:7]).max(axis=1) > 1e-3).all()
+    t.collect()
+    n = len(t.buffer)
+    obs_rows, act_rows = t.buffer.obs[:n].astype(np.float64), t.buffer.act[:n]
+    match = np.abs(act_rows - t.agent.act(obs_rows, False, np.random.default_rng(0))).max(axis=1) < 1e-5
+    first = n - np.argmin(match[::-1])  # start of the trailing run of greedy rows
+    assert match[first:].all() and not match[:first].any()
+    assert 3 <= n - first < n / 2  # the last 3 episodes (env order), no more
+    with pytest.raises(ConfigError, match="greedy_episodes"):
+        TrainConfig(greedy_episodes=11).validate()
+    t0 = Trainer(TrainConfig(algo=algo, hidden=(16,), out=tmp_path / "r", progress=False, random_epochs=1, greedy_episodes=3))
+    assert np.abs(t0.behaviour_policy()(obs) - greedy).max() > 1e-3  # the random phase ignores it
+
+
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
     cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)
