@@ -2,7 +2,8 @@
 
 ``silp-train report RUNS_DIR [--out DIR]`` (also ``python -m trainer.report``): every
 subfolder with a ``metrics.csv`` and ``config.json`` is one run; runs with the same (task,
-algo, method) are seeds of one row. It writes:
+algo, method) are seeds of one row, and must share their evaluation set and every training
+setting but the per-run ones (:data:`PER_RUN`), else :class:`ReportError`. It writes:
 
 - ``table1.md``, ``table1.csv``: the paper's Table I. Rows are the paper's methods
   (DDPG-baseline ... SAC-SILP, BC), per task: final evaluation success rate (mean ± std over
@@ -29,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trainer.config import LEGACY
 from trainer.paper import TABLE_I
 
 METHOD_LABEL = {"baseline": "baseline", "her": "HER", "silp": "SILP", "bc": "BC"}
@@ -37,6 +39,7 @@ METHOD_LABEL = {"baseline": "baseline", "her": "HER", "silp": "SILP", "bc": "BC"
 def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
     """(task, algo, method) -> [(config, metrics rows)] for every run folder under ``root``."""
     groups: dict[tuple, list] = defaultdict(list)
+    paths: dict[tuple, list[Path]] = defaultdict(list)
     for m in sorted(root.rglob("metrics.csv")):
         cfg_path = m.parent / "config.json"
         if not cfg_path.exists():
@@ -46,12 +49,32 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
             rows = [{k: float(v) if v not in ("", None) else float("nan") for k, v in r.items()} for r in csv.DictReader(f)]
         if rows:
             groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
+            paths[(cfg["task"], cfg["algo"], cfg["method"])].append(m)
     for key, runs in groups.items():
         sets = {_eval_set(cfg) for cfg, _ in runs}
         if len(sets) > 1:
             names = ", ".join(f"{cfg.get('run_name') or cfg['seed']}: {_eval_set(cfg)}" for cfg, _ in runs)
             raise ReportError(f"runs of task {key[0]} {key[1]}-{key[2]} were evaluated on different sets ({names}); report them from separate folders")
+        differ = _differing_settings([cfg for cfg, _ in runs])
+        if differ:
+            names = ", ".join(sorted(str(m.parent) for m in paths[key]))
+            raise ReportError(
+                f"runs of task {key[0]} {key[1]}-{key[2]} were trained with different settings ({', '.join(differ)}): {names}; "
+                "report them from separate folders"
+            )
     return groups
+
+
+PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies"}
+"""Config fields that may differ between the seeds of one table row."""
+
+
+def _differing_settings(cfgs: list[dict]) -> list[str]:
+    """The training settings (all but :data:`PER_RUN`) on which ``cfgs`` disagree; a field a
+    config lacks counts with the value runs from before it existed had (config.LEGACY)."""
+    full = [{**LEGACY, **c} for c in cfgs]
+    keys = set().union(*full) - PER_RUN
+    return sorted(k for k in keys if len({json.dumps(c.get(k), sort_keys=True) for c in full}) > 1)
 
 
 class ReportError(ValueError):

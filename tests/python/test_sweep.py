@@ -185,10 +185,10 @@ def test_bad_name_through_the_cli(tmp_path):
     assert p.returncode == 2 and "unknown method 'dagger'; valid: baseline, her, silp, bc" in p.stderr
 
 
-def _hand_made_run(root: Path, task: int, algo: str, method: str, seed: int, final: dict) -> None:
+def _hand_made_run(root: Path, task: int, algo: str, method: str, seed: int, final: dict, **settings) -> None:
     d = root / f"task{task}_{algo}_{method}_s{seed}"
     d.mkdir(parents=True)
-    cfg = {"task": task, "algo": algo, "method": method, "seed": seed, "epochs": 40, "episodes_per_epoch": 10, "updates_per_epoch": 64, "eval_episodes": 100}
+    cfg = {"task": task, "algo": algo, "method": method, "seed": seed, "epochs": 40, "episodes_per_epoch": 10, "updates_per_epoch": 64, "eval_episodes": 100, **settings}
     (d / "config.json").write_text(json.dumps(cfg))
     cols = ["epoch", "env_steps", "updates", "wall_s", "eval/success_rate"]
     with (d / "metrics.csv").open("w", newline="") as f:
@@ -232,6 +232,20 @@ def test_report_table1_from_known_metrics(tmp_path):
     for png in ("fig4_task1.png", "fig4_task2.png", "curves.png"):
         assert (rep / png).stat().st_size > 1000, png
     assert (rep / "table.md").read_text().count("\n") == 2 + 3 + 2
+
+
+def test_report_refuses_to_average_runs_of_different_settings(tmp_path):
+    """Seeds of one row must share every training setting; a field an older config lacks
+    counts with its legacy value (stay_fraction 0), and per-run fields (seed, out) may differ."""
+    runs = tmp_path / "runs"
+    final = {"eval/success_rate": 0.5, "wall_s": 60.0, "env_steps": 1000}
+    _hand_made_run(runs, 2, "sac", "silp", 0, final, out="a")
+    _hand_made_run(runs, 2, "sac", "silp", 1, final, out="b", stay_fraction=0.0)
+    assert cli("report", str(runs)).returncode == 0
+    _hand_made_run(runs, 2, "sac", "silp", 2, final, stay_fraction=0.1, q_target_max=1.0)
+    p = cli("report", str(runs))
+    assert p.returncode == 2, p.stderr
+    assert "trained with different settings (q_target_max, stay_fraction)" in p.stderr and "task2_sac_silp_s2" in p.stderr
 
 
 def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
