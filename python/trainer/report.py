@@ -104,10 +104,14 @@ def _reach_hits(runs, threshold: float) -> list[tuple[int, float]]:
     return [h for h in (first_reach(r, threshold) for _, r in runs) if h is not None]
 
 
-def _reach_cell(runs, threshold: float) -> str:
+def _reach_cell(runs, threshold: float, method: str) -> str:
+    """Mean env steps to ``threshold`` over the seeds that got there; for BC, which takes no
+    env steps, the mean epoch instead."""
     hits = _reach_hits(runs, threshold)
     if not hits:
         return f"never (0/{len(runs)})"
+    if method == "bc":
+        return f"epoch {np.mean([e for e, _ in hits]):,.0f} ({len(hits)}/{len(runs)})"
     return f"{np.mean([s for _, s in hits]):,.0f} ({len(hits)}/{len(runs)})"
 
 
@@ -128,10 +132,11 @@ def table(groups, threshold: float = REACH) -> str:
         std = f" ± {sr.std():.1f}" if len(sr) > 1 else ""
         lines.append(
             f"| {task} | {algo.upper()}-{method} | {len(runs)} | {ep} | {sr.mean():.1f}{std} | {last5:.1f} | {best:.1f} | "
-            f"{_reach_cell(runs, threshold)} | {wall.mean():.1f} | {steps.mean():,.0f} | {upd.mean():,.0f} |"
+            f"{_reach_cell(runs, threshold, method)} | {wall.mean():.1f} | {steps.mean():,.0f} | {upd.mean():,.0f} |"
         )
     lines += ["", "last 5 evals and best: per seed, then averaged over seeds; env steps to the threshold: "
-              "mean over the seeds that reached it (how many of them in brackets)."]
+              "mean over the seeds that reached it (how many of them in brackets); for BC, which takes no env "
+              "steps, the epoch."]
     return "\n".join(lines)
 
 

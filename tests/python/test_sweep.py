@@ -229,6 +229,9 @@ def test_report_table1_from_known_metrics(tmp_path):
     assert "| 2 | SAC-silp | 2 | 40 | 60.0 ± 10.0 | 35.0 | 60.0 | 3,000 (1/2) | 2.0 | 2,000 | 2,560 |" in detail
     assert "| 1 | DDPG-her | 1 | 40 | 25.0 | 17.5 | 25.0 | never (0/1) |" in detail
     assert "env steps to ≥ 60 % (seeds)" in detail
+    assert "| 2 | SAC-bc | 1 | 40 | 12.5 | 11.2 | 12.5 | never (0/1) |" in detail
+    assert cli("report", str(runs), "--out", str(tmp_path / "rep10"), "--reach", "0.1").returncode == 0
+    assert "| 2 | SAC-bc | 1 | 40 | 12.5 | 11.2 | 12.5 | epoch 20 (1/1) |" in (tmp_path / "rep10" / "table.md").read_text()
     for png in ("fig4_task1.png", "fig4_task2.png", "curves.png"):
         assert (rep / png).stat().st_size > 1000, png
     assert (rep / "table.md").read_text().count("\n") == 2 + 3 + 2
