@@ -40,8 +40,7 @@ def main() -> None:
     env = silp.Env(task=a.task)
     kinds = {"near_stall": 0, "far_stall": 0, "collision_loop": 0}
     one_step = dict.fromkeys(kinds, 0)
-    grid = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, a.grid)] * 3, indexing="ij"), -1).reshape(-1, 3)
-    lower, upper = env.robot.active_limits[:, 0], env.robot.active_limits[:, 1]
+    grid = action_grid(a.grid)
     for k in draws:
         obs = env.reset(silp.split_seed(a.seed, k))
         collisions, closest = 0, np.inf
@@ -59,7 +58,7 @@ def main() -> None:
         a_max = float(np.abs(act).max())
         kind = "collision_loop" if collisions > 1 else ("near_stall" if dist < a.near else "far_stall")
         kinds[kind] += 1
-        reach = one_step_reach(env, obs, grid, lower, upper)
+        reach = bool(reaching_actions(env, obs, grid).any())
         one_step[kind] += reach
         print(json.dumps({"draw": k, "steps": t + 1, "collisions": collisions, "final_dist": round(dist, 4),
                           "closest_dist": round(closest, 4), "action_max_at_end": round(a_max, 5), "kind": kind,
@@ -68,17 +67,18 @@ def main() -> None:
                       "one_step_to_goal": one_step}))
 
 
-def one_step_reach(env: silp.Env, obs: np.ndarray, grid: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
-    """Whether some action of ``grid`` takes the arm from ``obs`` into the goal ball without
-    a collision (the env's own checks: next state against the box, the table and the
-    workspace; joints clamped to their limits as the env does)."""
-    goal, radius = obs[12:15], env.success_radius
-    for act in grid:
-        joints = np.clip(obs[:3] + ACTION_SCALE * act, lower, upper)
-        if np.linalg.norm(env.robot.tcp(joints) - goal) < radius and not env.collides(joints):
-            return True
-    return False
+def action_grid(n: int) -> np.ndarray:
+    """The n³ actions on a regular grid over [-1, 1]³, shape (n³, 3)."""
+    return np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, n)] * 3, indexing="ij"), -1).reshape(-1, 3)
 
+
+def reaching_actions(env: silp.Env, obs: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Which actions of ``grid`` take the arm from ``obs`` into the goal ball without a
+    collision (the env's own checks: next state against the box, the table and the
+    workspace; joints clamped to their limits as the env does)."""
+    lim = env.robot.active_limits
+    joints = np.clip(obs[:3] + ACTION_SCALE * grid, lim[:, 0], lim[:, 1])
+    return np.array([np.linalg.norm(env.robot.tcp(j) - obs[12:15]) < env.success_radius and not env.collides(j) for j in joints])
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -23,6 +25,9 @@ import torch
 import silp
 from trainer.checkpoint import load_agent
 from trainer.model_features import ACTION_SCALE
+
+sys.path.insert(0, str(Path(__file__).parent))
+from failure_modes import action_grid, reaching_actions  # noqa: E402
 
 
 def main() -> None:
@@ -35,7 +40,7 @@ def main() -> None:
     cfg, agent = load_agent(a.run_dir)
     env = silp.Env(task=cfg.task)
     lower, upper = env.robot.active_limits[:, 0], env.robot.active_limits[:, 1]
-    grid = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, a.grid)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    grid = action_grid(a.grid)
     for line in open(a.failures):
         d = json.loads(line)
         if d.get("kind") != "near_stall":
@@ -47,8 +52,7 @@ def main() -> None:
             obs, _r, term, trunc, _c, _s, _clip = env.step(act)
             if term or trunc:
                 break
-        joints = np.clip(obs[:3] + ACTION_SCALE * grid, lower, upper)
-        reach = np.array([np.linalg.norm(env.robot.tcp(j) - obs[12:15]) < env.success_radius and not env.collides(j) for j in joints])
+        reach = reaching_actions(env, obs, grid)
         o = torch.as_tensor(np.repeat(obs[None], len(grid), 0), dtype=torch.float32)
         with torch.no_grad():
             q = agent.q_min(agent.critics, o, torch.as_tensor(grid, dtype=torch.float32)).numpy()
