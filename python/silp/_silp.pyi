@@ -32,6 +32,7 @@ def record_mcap(
     safety_filter: bool = False,
     safety_margin: float = 0.02,
     draws: Sequence[int] | None = None,
+    workspace_exit: str = "collision",
 ) -> dict[str, Any]:
     """Rolls out ``policy`` on the evaluation episodes of ``task`` (or the listed draws) and writes an MCAP file."""
 
@@ -97,6 +98,7 @@ class Env:
         scenario: str = "static",
         safety_filter: bool = False,
         safety_margin: float = 0.02,
+        workspace_exit: str = "collision",
     ) -> Env: ...
     def reset(self, seed: int | None = None) -> _F64: ...
     def reset_to(self, start_joints: _ArrayLike, obstacle: _ArrayLike, goal: _ArrayLike) -> _F64: ...
@@ -147,6 +149,7 @@ class VecEnv:
         scenario: str = "static",
         safety_filter: bool = False,
         safety_margin: float = 0.02,
+        workspace_exit: str = "collision",
     ) -> VecEnv: ...
     def filter_stats(self) -> dict[str, int]: ...
     @property

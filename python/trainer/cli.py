@@ -64,6 +64,8 @@ class EvalConfig:
     """Episode limit T."""
     success_radius: float = 0.05
     """Goal tolerance (m)."""
+    workspace_exit: str = "collision"
+    """What a motion out of the workspace does: collision or stay (silp-train's workspace_exit)."""
     mcap: Path | None = None
     """Also write the first 10 evaluation episodes to this MCAP file."""
     scenario: str = "static"
@@ -94,7 +96,10 @@ def eval_main(argv: list[str] | None = None) -> int:
 
     import silp
 
-    scene = {"scenario": cfg.scenario, "safety_filter": cfg.safety_filter, "safety_margin": cfg.safety_margin}
+    scene = {
+        "scenario": cfg.scenario, "safety_filter": cfg.safety_filter, "safety_margin": cfg.safety_margin,
+        "workspace_exit": cfg.workspace_exit,
+    }
     try:
         ev = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius, cfg.reachable_only, **scene)
     except silp.SilpError as e:
@@ -104,7 +109,10 @@ def eval_main(argv: list[str] | None = None) -> int:
     print(json.dumps(res))
     if cfg.mcap is not None:
         n = min(10, cfg.episodes)
-        silp.record_mcap(str(cfg.mcap), pol, task=cfg.task, episodes=n, seed=cfg.seed, max_steps=cfg.max_steps, draws=list(ev.draws[:n]), **scene)
+        silp.record_mcap(
+            str(cfg.mcap), pol, task=cfg.task, episodes=n, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
+            draws=list(ev.draws[:n]), **scene,
+        )
         print(f"wrote {cfg.mcap}")
     return 0
 

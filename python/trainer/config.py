@@ -14,6 +14,7 @@ METHODS = ("baseline", "her", "silp", "bc")
 HINDSIGHT = ("final", "closest", "random")
 PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
+WORKSPACE_EXITS = ("collision", "stay")
 
 
 LEGACY = {
@@ -21,7 +22,7 @@ LEGACY = {
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
-    "greedy_episodes": 0,
+    "greedy_episodes": 0, "workspace_exit": "collision",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -54,6 +55,11 @@ class TrainConfig:
     """Episode limit T."""
     success_radius: float = 0.05
     """Goal tolerance err in metres (SILP+, RAS 2023)."""
+    workspace_exit: str = "collision"
+    """What a motion that would take the TCP out of the paper's workspace (touching nothing)
+    does, in training and evaluation: ``collision`` (-10, stepped back, random recovery; our
+    first reading of the paper) or ``stay`` (refused: the arm stays, the usual reward, not a
+    collision). docs/DESIGN.md "MDP"."""
     batch_size: int = 256
     """Transitions per update (paper: 256)."""
     demo_batch: int = 32
@@ -214,6 +220,8 @@ class TrainConfig:
             raise ConfigError(f"q_target_max must be finite (or None, no cap), got {self.q_target_max}")
         if not math.isfinite(self.target_entropy):
             raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
+        if self.workspace_exit not in WORKSPACE_EXITS:
+            raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):

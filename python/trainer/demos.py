@@ -69,7 +69,9 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
     given trained policies, an equal share from each (deterministic actions)."""
     share = int(np.ceil(cfg.bc_demos / len(cfg.bc_policies)))
     parts: list[tuple[np.ndarray, ...]] = []
-    venv = silp.VecEnv(task=cfg.task, num_envs=50, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
+    venv = silp.VecEnv(
+        task=cfg.task, num_envs=50, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius, workspace_exit=cfg.workspace_exit,
+    )
     for k, path in enumerate(cfg.bc_policies):
         actor = load_actor(path)
         got, rounds = 0, 0

@@ -56,9 +56,13 @@ class Trainer:
         self.agent = Agent(cfg, self.device)
         self.buffer = ReplayBuffer(cfg.buffer_size, cfg.n_step, cfg.gamma)
         self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
-        self.venv = silp.VecEnv(task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius)
+        self.venv = silp.VecEnv(
+            task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
+            workspace_exit=cfg.workspace_exit,
+        )
         self.evaluator = Evaluator(
             cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.success_radius, reachable_only=cfg.eval_reachable_only,
+            workspace_exit=cfg.workspace_exit,
         )
         self.epoch = 0
         self.env_steps = 0
@@ -251,6 +255,7 @@ class Trainer:
             n = cfg.mcap_episodes
             silp.record_mcap(
                 str(self.dir / "policy.mcap"), self.policy(explore=False), task=cfg.task,
-                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps,
+                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
+                workspace_exit=cfg.workspace_exit,
                 draws=list(reachable_draws(cfg.task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
             )

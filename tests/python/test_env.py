@@ -115,6 +115,44 @@ def test_vec_env_seeding_matches_single_envs():
         np.testing.assert_array_equal(e.reset(), obs[i])
 
 
+WS_LO, WS_HI = np.array([0.0, -0.3, 0.0]), np.array([0.8, 0.8, 0.6])
+
+
+def exit_walk(mode, steps=600):
+    """Random actions on Task 2 (seed 5); per step: (commanded TCP outside the workspace,
+    state before, step result)."""
+    robot, env, rng = silp.Robot(), silp.Env(task=2, seed=5, workspace_exit=mode), np.random.default_rng(3)
+    o, out = env.reset(), []
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, 3)
+        ee = robot.f_s(o, a)[3:6]
+        outside = bool((ee < WS_LO).any() or (ee > WS_HI).any())
+        res = env.step(a)
+        out.append((outside, o, res))
+        o = env.reset() if res[2] or res[3] else res[0]
+    return out
+
+
+def test_workspace_exit_stay_refuses_the_motion_and_keeps_the_reward():
+    stay, coll = exit_walk("stay"), exit_walk("collision")
+    first = next(t for t, (outside, _, res) in enumerate(stay) if outside and not res[4])
+    for t in range(first):  # identical until the first exit that touches nothing
+        np.testing.assert_array_equal(stay[t][2][0], coll[t][2][0])
+    assert coll[first][0] and coll[first][2][4] and coll[first][2][1] == -10.0
+    blocked = 0
+    for outside, o, (s, r, term, trunc, collided, succ, _clip) in stay:
+        if outside and not collided:  # refused: the arm stays, the usual reward
+            blocked += 1
+            np.testing.assert_array_equal(s, o)
+            assert r == pytest.approx(-np.linalg.norm(o[3:6] - o[12:15]), abs=1e-12)
+        elif outside:  # it also touched the table or the obstacle: still a collision
+            assert r == -10.0
+    assert blocked > 20, blocked
+    assert all(res[4] and res[1] == -10.0 for outside, _, res in coll if outside), "the default: every exit is a collision"
+    with pytest.raises(silp.UnknownNameError, match="collision, stay"):
+        silp.VecEnv(num_envs=2, workspace_exit="clip")
+
+
 @given(hnp.arrays(np.float64, (8, 3), elements=st.floats(allow_nan=True, allow_infinity=True, width=64)))
 def test_hostile_actions_never_nan(actions):
     v = silp.VecEnv(num_envs=8, seed=0)

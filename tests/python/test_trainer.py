@@ -199,6 +199,24 @@ def test_greedy_episodes_act_deterministically(tmp_path, algo):
     assert np.abs(t0.behaviour_policy()(obs) - greedy).max() > 1e-3  # the random phase ignores it
 
 
+def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
+    """With ``workspace_exit = "stay"`` the random phase's exits are stored as refused
+    motions: next state = state, the usual -|ee - g|, not collisions. The default stores
+    none (each exit is a -10 collision)."""
+    counts = {}
+    for mode in ("collision", "stay"):
+        t = Trainer(TrainConfig(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=1, workspace_exit=mode))
+        t.collect()
+        b, n = t.buffer, len(t.buffer)
+        still = (np.abs(b.next_obs[:n] - b.obs[:n]).max(axis=1) == 0) & ~b.collided[:n]
+        counts[mode] = int(still.sum())
+        dist = np.linalg.norm(b.obs[:n, 3:6].astype(np.float64) - b.obs[:n, 12:15], axis=1)
+        np.testing.assert_allclose(b.rew[:n][still], -dist[still], atol=1e-5)
+    assert counts["collision"] == 0 and counts["stay"] > 10, counts
+    with pytest.raises(ConfigError, match="collision, stay"):
+        TrainConfig(workspace_exit="clip").validate()
+
+
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
     cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)

@@ -5,9 +5,10 @@
 //! the obstacle, or the TCP leaves the workspace, the step is a collision: reward −10, the
 //! arm is put back where it was, and the env executes a random collision-free action to
 //! continue (the paper: "we reset the agent and the environment one step back and
-//! randomly select a valid action"). Reaching within `err` of the goal gives +1 and ends
-//! the episode; otherwise the reward is `−|ee − g|`. After `max_steps` steps the episode
-//! is truncated.
+//! randomly select a valid action"). With [`WorkspaceExit::Stay`] a motion that only
+//! leaves the workspace is refused instead: the arm stays, the reward is the usual one.
+//! Reaching within `err` of the goal gives +1 and ends the episode; otherwise the reward
+//! is `−|ee − g|`. After `max_steps` steps the episode is truncated.
 //!
 //! Two settings go beyond the paper and are off by default: a dynamic [`Scenario`] moves
 //! the obstacle or the goal after a step (the observation shows the current ones), and
@@ -26,6 +27,14 @@ use crate::safety_filter::{FilterOutcome, Filtered, SafetyFilter, SafetyFilterCo
 use crate::scenario::{Scenario, Scene};
 use crate::task::{Episode, SamplerStats, TaskId, TaskSampler};
 use crate::workspace::{Aabb, WORKSPACE};
+use crate::workspace_exit::WorkspaceExit;
+
+/// What a commanded motion does (see [`ReachEnv::classify`]).
+enum Motion {
+    Free([f64; 3]),
+    Blocked,
+    Collision,
+}
 
 /// What to do with finite actions outside `[−1, 1]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -47,8 +56,10 @@ pub struct EnvConfig {
     pub max_steps: u32,
     /// Reward values and success radius.
     pub reward: RewardConfig,
-    /// End-effector workspace; leaving it counts as a collision.
+    /// End-effector workspace; what leaving it does is `workspace_exit`.
     pub workspace: Aabb,
+    /// A motion that would leave the workspace: a collision (default) or refused.
+    pub workspace_exit: WorkspaceExit,
     /// Out-of-range action handling.
     pub action_mode: ActionMode,
     /// Random actions tried to find a collision-free continuation after a collision.
@@ -70,6 +81,7 @@ impl Default for EnvConfig {
             max_steps: 100,
             reward: RewardConfig::default(),
             workspace: WORKSPACE,
+            workspace_exit: WorkspaceExit::default(),
             action_mode: ActionMode::Clip,
             recovery_tries: 100,
             tool_length: None,
@@ -132,6 +144,9 @@ pub struct StepInfo {
     pub truncated: bool,
     /// The commanded motion collided (or left the workspace) and was stepped back.
     pub collided: bool,
+    /// With [`WorkspaceExit::Stay`]: the commanded motion would have left the workspace
+    /// (touching nothing), so the arm did not move.
+    pub blocked: bool,
     /// The TCP is within the success radius of the goal after the step.
     pub success: bool,
     /// The action was clipped to `[−1, 1]`.
@@ -354,6 +369,22 @@ impl ReachEnv {
         Some(ee)
     }
 
+    /// What moving to `joints` does: free, refused at the workspace boundary
+    /// ([`WorkspaceExit::Stay`], touching nothing), or a collision.
+    #[inline]
+    fn classify(&self, joints: &[f64; 3], obstacle: &Aabb) -> Motion {
+        if let Some(ee) = self.valid(joints, obstacle) {
+            return Motion::Free(ee);
+        }
+        if self.cfg.workspace_exit == WorkspaceExit::Stay
+            && !self.arm.check(joints, obstacle).is_collision()
+        {
+            // Not free and no contact: the TCP left the workspace.
+            return Motion::Blocked;
+        }
+        Motion::Collision
+    }
+
     /// Takes one step. Errors (and changes nothing) on a bad action or a finished episode.
     pub fn step(&mut self, action: &[f64]) -> Result<StepInfo> {
         let (a, clipped) = self.check_action(action, 0)?;
@@ -390,13 +421,17 @@ impl ReachEnv {
         }
         let next = self.robot().step_joints(&self.joints, &a);
         self.t += 1;
-        match self.valid(&next, &scene.obstacle) {
-            Some(ee) => {
+        match self.classify(&next, &scene.obstacle) {
+            Motion::Free(ee) => {
                 self.joints = next;
                 self.ee = ee;
                 info.reward = self.cfg.reward.reward(&ee, &scene.goal, false);
             }
-            None => {
+            Motion::Blocked => {
+                info.blocked = true;
+                info.reward = self.cfg.reward.reward(&self.ee, &scene.goal, false);
+            }
+            Motion::Collision => {
                 info.collided = true;
                 info.reward = self.cfg.reward.collision;
                 for _ in 0..self.cfg.recovery_tries {

@@ -30,6 +30,7 @@ mod scenario;
 mod task;
 mod vec_env;
 mod workspace;
+mod workspace_exit;
 
 pub use collision::{
     ArmCollision, Contact, PlacedShape, Proximity, MAX_FRAMES, TABLE_EXEMPT_LINKS,
@@ -49,3 +50,4 @@ pub use task::{
 };
 pub use vec_env::{split_seed, StepBuffers, VecEnv};
 pub use workspace::{Aabb, WORKSPACE};
+pub use workspace_exit::{WorkspaceExit, WORKSPACE_EXIT_NAMES};

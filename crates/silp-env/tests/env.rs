@@ -1,5 +1,16 @@
 use proptest::prelude::*;
-use silp_env::{ActionMode, EnvConfig, EnvError, ReachEnv, RewardConfig, TaskId};
+use silp_env::{
+    distance, ActionMode, EnvConfig, EnvError, ReachEnv, RewardConfig, TaskId, WorkspaceExit,
+    WORKSPACE,
+};
+
+/// A reproducible action in [−1, 1]^3 from a linear congruential stream.
+fn lcg_action(k: &mut u64) -> [f64; 3] {
+    *k = k
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    std::array::from_fn(|i| (((*k >> (16 * i + 8)) & 0xffff) as f64 / 32767.5) - 1.0)
+}
 
 fn rollout(seed: u64, steps: usize) -> Vec<(Vec<u64>, u64, bool)> {
     let mut env = ReachEnv::new(EnvConfig::default(), seed).unwrap();
@@ -7,12 +18,7 @@ fn rollout(seed: u64, steps: usize) -> Vec<(Vec<u64>, u64, bool)> {
     let mut out = Vec::new();
     let mut k = 0u64;
     for _ in 0..steps {
-        k = k
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let a: Vec<f64> = (0..3)
-            .map(|i| (((k >> (16 * i + 8)) & 0xffff) as f64 / 32767.5) - 1.0)
-            .collect();
+        let a = lcg_action(&mut k);
         let info = env.step(&a).unwrap();
         out.push((
             env.observation().iter().map(|v| v.to_bits()).collect(),
@@ -76,6 +82,102 @@ fn collision_steps_back_then_recovers_collision_free() {
         }
     }
     assert!(seen > 10, "{seen}");
+}
+
+/// One step of [`exit_walk`]: (commanded TCP outside the workspace, commanded motion
+/// touches something, joints before, joints after, info).
+type ExitStep = (bool, bool, [f64; 3], [f64; 3], silp_env::StepInfo);
+
+/// Random-action walk under `exit`, one [`ExitStep`] per step.
+fn exit_walk(exit: WorkspaceExit, seed: u64, steps: usize) -> Vec<ExitStep> {
+    let cfg = EnvConfig {
+        workspace_exit: exit,
+        ..EnvConfig::default()
+    };
+    let mut env = ReachEnv::new(cfg, seed).unwrap();
+    env.reset(None).unwrap();
+    let mut k = seed;
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let a = lcg_action(&mut k);
+        let before = env.joints();
+        let next = env.robot().step_joints(&before, &a);
+        let outside = !WORKSPACE.contains(&env.robot().tcp_position(&next));
+        let touches = env
+            .arm()
+            .check(&next, &env.episode().unwrap().obstacle)
+            .is_collision();
+        let info = env.step(&a).unwrap();
+        out.push((outside, touches, before, env.joints(), info));
+        if info.terminated || info.truncated {
+            env.reset(None).unwrap();
+        }
+    }
+    out
+}
+
+#[test]
+fn workspace_exit_stay_refuses_the_motion_without_a_collision() {
+    let steps = exit_walk(WorkspaceExit::Stay, 11, 4000);
+    let (mut blocked, mut contacts) = (0, 0);
+    for (outside, touches, before, after, info) in &steps {
+        if *touches {
+            contacts += 1;
+            assert!(
+                info.collided && !info.blocked && info.reward == -10.0,
+                "contact stays a collision"
+            );
+        } else if *outside {
+            blocked += 1;
+            assert!(info.blocked && !info.collided && info.recovery_action.is_none());
+            assert_eq!(after, before, "the arm did not move");
+            assert!(
+                info.reward < 0.0 && info.reward > -2.0,
+                "the usual -|ee - g|: {}",
+                info.reward
+            );
+        } else {
+            assert!(!info.blocked && !info.collided);
+        }
+    }
+    assert!(
+        blocked > 50 && contacts > 5,
+        "blocked {blocked}, contacts {contacts}"
+    );
+    // The same walk under the default: every exit is a collision with -10.
+    let first_exit = steps.iter().position(|s| s.0 && !s.1).unwrap();
+    let default = exit_walk(WorkspaceExit::Collision, 11, first_exit + 1);
+    let last = default.last().unwrap();
+    assert!(last.0 && last.4.collided && !last.4.blocked && last.4.reward == -10.0);
+    for (d, s) in default.iter().zip(&steps).take(first_exit) {
+        assert_eq!(d.3, s.3, "identical until the first exit");
+    }
+}
+
+#[test]
+fn a_blocked_step_is_rewarded_at_the_unchanged_state() {
+    let mut env = ReachEnv::new(
+        EnvConfig {
+            workspace_exit: WorkspaceExit::Stay,
+            ..EnvConfig::default()
+        },
+        7,
+    )
+    .unwrap();
+    env.reset(None).unwrap();
+    for _ in 0..2000 {
+        let (ee, goal) = (env.ee(), env.episode().unwrap().goal);
+        let info = env.step(&[1.0, -0.2, 0.6]).unwrap();
+        if info.blocked {
+            assert_eq!(info.reward, -distance(&ee, &goal));
+            assert_eq!(env.ee(), ee);
+            return;
+        }
+        if info.terminated || info.truncated {
+            env.reset(None).unwrap();
+        }
+    }
+    panic!("no blocked step in 2000");
 }
 
 #[test]

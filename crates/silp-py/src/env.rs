@@ -40,6 +40,7 @@ pub fn make_config(
     scenario: &str,
     safety_filter: bool,
     safety_margin: f64,
+    workspace_exit: &str,
 ) -> PyResult<EnvConfig> {
     let action_mode = match action_mode {
         "clip" => ActionMode::Clip,
@@ -63,6 +64,7 @@ pub fn make_config(
         urdf,
         recovery_tries,
         scenario: Scenario::of(scenario.parse().map_err(env_err)?),
+        workspace_exit: workspace_exit.parse().map_err(env_err)?,
         safety_filter: safety_filter.then_some(SafetyFilterConfig {
             margin: safety_margin,
             ..SafetyFilterConfig::default()
@@ -158,11 +160,15 @@ impl Env {
     ///         "obstacle-drift" or "goal-drift": how the obstacle/goal move in an episode.
     ///     safety_filter: pass every action through the QP safety filter.
     ///     safety_margin: the filter's clearance to the obstacle and the table (m).
+    ///     workspace_exit: what a motion that would take the TCP out of the workspace
+    ///         (touching nothing) does: "collision" (-10, stepped back, random recovery;
+    ///         the default) or "stay" (refused: the arm stays, the usual -|ee - g|, not a
+    ///         collision).
     ///
     /// Raises:
     ///     UnknownNameError, InvalidConfigError, UrdfError, UrdfNotFoundError.
     #[new]
-    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02))]
+    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -177,6 +183,7 @@ impl Env {
         scenario: &str,
         safety_filter: bool,
         safety_margin: f64,
+        workspace_exit: &str,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let task = task.unwrap_or(&two);
@@ -191,6 +198,7 @@ impl Env {
             scenario,
             safety_filter,
             safety_margin,
+            workspace_exit,
         )?;
         Ok(Self {
             inner: ReachEnv::new(cfg, seed).map_err(env_err)?,

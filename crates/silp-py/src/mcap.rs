@@ -24,6 +24,7 @@ use crate::errors::{env_err, silp_err};
 ///     task, episodes, seed, max_steps, success_radius, scenario, safety_filter,
 ///     safety_margin: as for `VecEnv`.
 ///     draws: the draw indices to record; `episodes` must equal their number.
+///     workspace_exit: as for `VecEnv`.
 ///
 /// Returns:
 ///     dict with episodes, steps, successes, collisions.
@@ -31,7 +32,7 @@ use crate::errors::{env_err, silp_err};
 /// Raises:
 ///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
 #[pyfunction]
-#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02, draws=None))]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02, draws=None, workspace_exit="collision"))]
 #[allow(clippy::too_many_arguments)]
 pub fn record_mcap<'py>(
     py: Python<'py>,
@@ -46,6 +47,7 @@ pub fn record_mcap<'py>(
     safety_filter: bool,
     safety_margin: f64,
     draws: Option<Vec<u64>>,
+    workspace_exit: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let draws = match draws {
         Some(d) if d.len() != episodes => {
@@ -75,6 +77,7 @@ pub fn record_mcap<'py>(
         scenario,
         safety_filter,
         safety_margin,
+        workspace_exit,
     )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
     for (i, &k) in draws.iter().enumerate() {

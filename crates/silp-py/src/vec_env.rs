@@ -98,7 +98,7 @@ impl VecEnv {
     ///
     /// Args: as `Env`, plus `num_envs` (>= 1).
     #[new]
-    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02))]
+    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -114,6 +114,7 @@ impl VecEnv {
         scenario: &str,
         safety_filter: bool,
         safety_margin: f64,
+        workspace_exit: &str,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let cfg = make_config(
@@ -127,6 +128,7 @@ impl VecEnv {
             scenario,
             safety_filter,
             safety_margin,
+            workspace_exit,
         )?;
         let inner = silp_env::VecEnv::new(cfg, num_envs, seed).map_err(env_err)?;
         let n = num_envs;

@@ -16,8 +16,8 @@ use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
 use silp_env::{
     reachable, Aabb, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy, RapierScene,
-    ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId, TASK1_GOAL,
-    TASK1_START,
+    ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId, WorkspaceExit,
+    TASK1_GOAL, TASK1_START,
 };
 use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 
@@ -82,6 +82,10 @@ impl Policy {
 }
 
 fn parse_scenario(s: &str) -> std::result::Result<ScenarioKind, EnvError> {
+    s.parse()
+}
+
+fn parse_workspace_exit(s: &str) -> std::result::Result<WorkspaceExit, EnvError> {
     s.parse()
 }
 
@@ -194,6 +198,9 @@ struct RolloutArgs {
     /// Safety filter clearance to the obstacle and table (m).
     #[arg(long, default_value_t = SafetyFilterConfig::default().margin)]
     safety_margin: f64,
+    /// A motion out of the workspace: collision (-10, the default) or stay (refused).
+    #[arg(long, value_parser = parse_workspace_exit, default_value = "collision")]
+    workspace_exit: WorkspaceExit,
     /// Output MCAP file (created or overwritten).
     #[arg(long)]
     out: PathBuf,
@@ -257,6 +264,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         max_steps: args.max_steps.unwrap_or(defaults.max_steps),
         scenario: Scenario::of(args.scenario),
         safety_filter,
+        workspace_exit: args.workspace_exit,
         ..defaults
     };
     let max_steps = cfg.max_steps;
@@ -274,6 +282,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         ("policy", args.policy.name()),
         ("scenario", args.scenario.to_string()),
         ("safety_filter", args.safety_filter.to_string()),
+        ("workspace_exit", args.workspace_exit.name().to_string()),
         ("max_steps", max_steps.to_string()),
         ("silp_env_version", env!("CARGO_PKG_VERSION").to_string()),
     ]
