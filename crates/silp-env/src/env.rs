@@ -370,19 +370,22 @@ impl ReachEnv {
     }
 
     /// What moving to `joints` does: free, refused at the workspace boundary
-    /// ([`WorkspaceExit::Stay`], touching nothing), or a collision.
+    /// ([`WorkspaceExit::Stay`], touching nothing), or a collision. One contact check at
+    /// most; none for an exit that is a collision anyway.
     #[inline]
     fn classify(&self, joints: &[f64; 3], obstacle: &Aabb) -> Motion {
-        if let Some(ee) = self.valid(joints, obstacle) {
-            return Motion::Free(ee);
-        }
-        if self.cfg.workspace_exit == WorkspaceExit::Stay
-            && !self.arm.check(joints, obstacle).is_collision()
+        let ee = self.robot().tcp_position(joints);
+        let inside = self.cfg.workspace.contains(&ee);
+        if !inside && self.cfg.workspace_exit == WorkspaceExit::Collision
+            || self.arm.check(joints, obstacle).is_collision()
         {
-            // Not free and no contact: the TCP left the workspace.
-            return Motion::Blocked;
+            return Motion::Collision;
         }
-        Motion::Collision
+        if inside {
+            Motion::Free(ee)
+        } else {
+            Motion::Blocked
+        }
     }
 
     /// Takes one step. Errors (and changes nothing) on a bad action or a finished episode.
