@@ -22,7 +22,7 @@ LEGACY = {
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
-    "greedy_episodes": 0, "workspace_exit": "collision",
+    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -154,6 +154,12 @@ class TrainConfig:
     """SILP hindsight goal when the real goal was missed: final, closest or random."""
     silp_check_edges: bool = False
     """SILP+: collision-check roadmap edges along a joint-space interpolation."""
+    prm_demos: int = 0
+    """PRM demos (ours, not the paper's; off by default): each training episode that misses
+    its goal is also planned by the PRM baseline (``silp.prm_plan``, this many samples) from
+    its start configuration, and a path that reaches the goal when stepped through the
+    episode's env joins the demo buffer (trainer/demos.py ``plan_prm_demos``). It hands the
+    learner the detours its own episodes did not find. SILP only; 0 is off."""
     silp_finish_radius: float = 0.15
     """Goal-completion demos (ours, not the paper's; on by default since session 4,
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
@@ -169,6 +175,10 @@ class TrainConfig:
     """Episodes in the fixed, seeded evaluation set."""
     eval_seed: int = 12345
     """Seed of the evaluation set (shared by every method)."""
+    eval_success_radius: float | None = None
+    """Goal radius (m) of the evaluation episodes and of the final ``policy.mcap``; None:
+    ``success_radius``. Lets a run train on a tighter ball than it is judged by
+    (REPRODUCTION.md session 9: trained at 3 cm, evaluated at the paper's 5 cm)."""
     eval_reachable_only: bool = True
     """Keep only evaluation episodes whose goal the PRM can reach from the start (the paper
     assumes reachable goals, "Problem Formulation", Rewards): draws in seed order, skipping those where no PRM
@@ -201,6 +211,11 @@ class TrainConfig:
         return self.run_name or f"task{self.task}_{self.algo}_{self.method}_s{self.seed}"
 
     @property
+    def eval_radius(self) -> float:
+        """The goal radius evaluation uses (:attr:`eval_success_radius`, else :attr:`success_radius`)."""
+        return self.success_radius if self.eval_success_radius is None else self.eval_success_radius
+
+    @property
     def run_dir(self) -> Path:
         return self.out / self.name
 
@@ -227,6 +242,14 @@ class TrainConfig:
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
             if getattr(self, f) < 1:
                 raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")
+        for f in ("success_radius", "eval_success_radius"):
+            v = getattr(self, f)
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise ConfigError(f"{f} must be a finite radius > 0 (metres), got {v}")
+        if self.prm_demos < 0:
+            raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.prm_demos}")
+        if self.prm_demos and self.method != "silp":
+            raise ConfigError(f"prm_demos fills the SILP demo buffer; it needs method silp, not {self.method!r}")
         if not (math.isfinite(self.silp_finish_radius) and self.silp_finish_radius >= 0):
             raise ConfigError(f"silp_finish_radius must be finite and >= 0 (0 is off), got {self.silp_finish_radius}")
         if self.updates_per_epoch < 0 or self.random_epochs < 0:

@@ -91,3 +91,59 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
                 got += len(ep[0])
     cat = [np.concatenate([p[j] for p in parts])[: cfg.bc_demos] for j in range(5)]
     return tuple(cat)
+
+
+class PrmDemos:
+    """Demos from the PRM baseline for the episodes a policy did not finish (``cfg.prm_demos``
+    samples; ours, not the paper's). Episode ``i`` of a batch is planned by
+    ``silp.prm_plan(start joints, obstacle, goal, samples, seed=split_seed(seed, i))`` and its
+    path is stepped through an env reset to the same episode (``Env.reset_to``), so every row
+    is a real transition with the env's reward. A path is kept only if it reaches the goal
+    without a collision or a clipped action; rows of every kept path come in episode order,
+    as ``(obs, act, rew, next_obs, done, demo_return)`` like :func:`plan_silp_demos`
+    (``demo_return``: :func:`path_returns` when ``cfg.q_filter_return`` is "all", else -inf)."""
+
+    def __init__(self, cfg: TrainConfig) -> None:
+        self.cfg = cfg
+        # No step limit but the path's own length: a path longer than an episode still
+        # teaches each of its steps.
+        self.env = silp.Env(task=cfg.task, max_steps=1_000_000, success_radius=cfg.success_radius, workspace_exit=cfg.workspace_exit)
+        self.paths_found = 0
+        self.paths_kept = 0
+
+    def __call__(self, e: Episodes, seed: int) -> tuple[np.ndarray, ...]:
+        rows: list[list[np.ndarray]] = []
+        for i in np.flatnonzero(~e.success):
+            s0 = e.visited[0, i]
+            plan = silp.prm_plan(s0[:3], s0[6:12], s0[12:15], samples=self.cfg.prm_demos, seed=silp.split_seed(seed, int(i)))
+            if plan["outcome"] != "found":
+                continue
+            self.paths_found += 1
+            path = self._step_path(s0, plan["actions"])
+            if path is not None:
+                self.paths_kept += 1
+                rows.append(path)
+        if not rows:
+            return (np.zeros((0, 15)), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 15)), np.zeros(0), np.zeros(0))
+        obs, act, rew, next_obs, done = (np.concatenate([p[j] for p in rows]) for j in range(5))
+        g = np.full(len(rew), -np.inf)
+        if self.cfg.q_filter_return == "all":
+            episode = np.concatenate([np.full(len(p[0]), k) for k, p in enumerate(rows)])
+            g = path_returns(rew, done, obs, next_obs, episode, self.cfg.gamma)
+        return obs, act, rew, next_obs, done, g
+
+    def _step_path(self, s0: np.ndarray, actions: np.ndarray) -> list[np.ndarray] | None:
+        """The path's rows stepped from ``s0``, up to the step into the goal; None if it
+        collides, clips an action or ends outside the goal."""
+        obs = self.env.reset_to(s0[:3], s0[6:12], s0[12:15])
+        out: list[list] = [[], [], [], [], []]
+        for a in np.asarray(actions, dtype=np.float64):
+            o2, r, term, _trunc, collided, success, clipped = self.env.step(np.ascontiguousarray(a))
+            if collided or clipped:
+                return None
+            for j, v in enumerate((obs, a, r, o2, float(term))):
+                out[j].append(v)
+            if success:
+                return [np.asarray(c, dtype=np.float64) for c in out]
+            obs = o2
+        return None

@@ -21,7 +21,7 @@ from trainer import provenance
 from trainer.agent import Agent
 from trainer.checkpoint import CheckpointError
 from trainer.config import TrainConfig
-from trainer.demos import collect_policy_demos, plan_silp_demos
+from trainer.demos import PrmDemos, collect_policy_demos, plan_silp_demos
 from trainer.stay_rows import stay_rows
 from trainer.evaluate import Evaluator, reachable_draws
 from trainer.logs import TensorBoard, plot_curves, write_csv
@@ -56,12 +56,13 @@ class Trainer:
         self.agent = Agent(cfg, self.device)
         self.buffer = ReplayBuffer(cfg.buffer_size, cfg.n_step, cfg.gamma)
         self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
+        self.prm_demos = PrmDemos(cfg) if cfg.prm_demos else None
         self.venv = silp.VecEnv(
             task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
             workspace_exit=cfg.workspace_exit,
         )
         self.evaluator = Evaluator(
-            cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.success_radius, reachable_only=cfg.eval_reachable_only,
+            cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
             workspace_exit=cfg.workspace_exit,
         )
         self.epoch = 0
@@ -143,6 +144,12 @@ class Trainer:
             self.planner_s += time.perf_counter() - t0
             obs, act, rew, next_obs, done, demo_return = demos
             self.demos.add_episode(obs, act, rew, next_obs, done, demo_return=demo_return)
+            if self.prm_demos is not None:
+                t0 = time.perf_counter()
+                obs, act, rew, next_obs, done, demo_return = self.prm_demos(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, self.epoch))
+                self.planner_s += time.perf_counter() - t0
+                if len(obs):
+                    self.demos.add_episode(obs, act, rew, next_obs, done, demo_return=demo_return)
         return float(e.success.mean())
 
     def update(self) -> dict[str, float]:
@@ -255,7 +262,7 @@ class Trainer:
             n = cfg.mcap_episodes
             silp.record_mcap(
                 str(self.dir / "policy.mcap"), self.policy(explore=False), task=cfg.task,
-                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
+                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.eval_radius,
                 workspace_exit=cfg.workspace_exit,
                 draws=list(reachable_draws(cfg.task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
             )

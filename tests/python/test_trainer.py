@@ -217,6 +217,58 @@ def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
         TrainConfig(workspace_exit="clip").validate()
 
 
+def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
+    """``prm_demos``: only episodes that missed their goal are planned; each kept path is a
+    run of real env transitions (they replay through f_s) that ends with the +1 step into
+    the goal, and collect() adds exactly those rows to the SILP demo buffer."""
+    from trainer.demos import PrmDemos
+    from trainer.rollout import run_episodes
+
+    cfg = TrainConfig(method="silp", prm_demos=100, hidden=(16,), out=tmp_path / "prm", progress=False)
+    venv = silp.VecEnv(task=2, num_envs=6, seed=0)
+    e = run_episodes(venv, silp.split_seed(5, 0), lambda o: np.zeros((len(o), 3)))  # standing still: every episode misses
+    prm = PrmDemos(cfg)
+    obs, act, rew, nxt, done, g = prm(e, seed=3)
+    assert prm.paths_kept >= 4 and done.sum() == prm.paths_kept and np.isneginf(g).all()
+    np.testing.assert_allclose(silp.Robot().f_s(obs, act), nxt, atol=1e-9)
+    assert (rew[done > 0] == 1.0).all() and (rew[done == 0] < 0).all() and np.abs(act).max() <= 1.0
+    starts = np.flatnonzero(np.r_[True, done[:-1] > 0])  # each path starts at its episode's start state
+    np.testing.assert_array_equal(obs[starts], e.visited[0, : len(starts)])
+    e.success[:] = True
+    assert len(prm(e, seed=3)[0]) == 0  # nothing to plan when every episode reached its goal
+
+    sizes = {}
+    for n in (0, 100):
+        t = Trainer(TrainConfig(method="silp", prm_demos=n, hidden=(16,), out=tmp_path / str(n), progress=False))
+        t.collect()  # the random phase: both runs see the same episodes
+        sizes[n] = len(t.demos)
+    assert t.prm_demos is not None and sizes[100] - sizes[0] > 50
+    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}):
+        with pytest.raises(ConfigError, match="prm_demos"):
+            TrainConfig(**bad).validate()
+
+
+def test_eval_success_radius_sets_the_evaluation_ball(tmp_path):
+    """Training at 3 cm, evaluating at 5 cm: the training envs use ``success_radius``, the
+    evaluation envs ``eval_success_radius``; unset, evaluation follows training."""
+    t = Trainer(TrainConfig(success_radius=0.03, eval_success_radius=0.05, hidden=(16,), eval_episodes=4, out=tmp_path / "a", progress=False))
+    assert t.venv.success_radius == 0.03 and t.evaluator.venv.success_radius == 0.05
+    t = Trainer(TrainConfig(success_radius=0.03, hidden=(16,), eval_episodes=4, out=tmp_path / "b", progress=False))
+    assert t.evaluator.venv.success_radius == 0.03
+    for bad in (0.0, -0.05, float("nan")):
+        with pytest.raises(ConfigError, match="eval_success_radius"):
+            TrainConfig(eval_success_radius=bad).validate()
+    old = json.loads(TrainConfig().to_json())
+    del old["eval_success_radius"], old["prm_demos"]
+    back = TrainConfig.from_json(json.dumps(old))
+    assert back.eval_success_radius is None and back.prm_demos == 0
+    train(tmp_path / "cli", "--method", "silp", "--prm-demos", "50", "--success-radius", "0.03", "--eval-success-radius", "0.05")
+    run = tmp_path / "cli" / "task2_sac_silp_s0"
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["prm_demos"] == 50 and cfg["success_radius"] == 0.03 and cfg["eval_success_radius"] == 0.05
+    assert len(metrics(run)) == 2 and (run / "actor.safetensors").exists()
+
+
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
     cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)
