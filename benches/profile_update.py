@@ -1,7 +1,7 @@
 """Where one SAC update's time goes: torch.profiler over 100 updates of the trainer's
 ``Agent.update`` (batch 256, one thread), SB3's network by default.
 
-Usage: python benches/profile_update.py [--hidden 256 256] [--precision fp32] [--method baseline]
+Usage: python benches/profile_update.py [--hidden 256 256] [--precision fp32] [--method baseline] [--impl auto]
 Prints the top ops by self CPU time, then one JSON line: the share of the matrix products
 (aten::mm, aten::addmm) in the profiled time and the op calls per update. The GEMMs are the
 work a faster update cannot avoid; the rest is per-op overhead.
@@ -32,11 +32,12 @@ def main() -> None:
     p.add_argument("--precision", default="fp32")
     p.add_argument("--method", default="baseline", choices=["baseline", "silp"])
     p.add_argument("--n", type=int, default=100)
+    p.add_argument("--impl", default="auto", choices=["auto", "manual", "autograd"], help="TrainConfig.update_impl")
     a = p.parse_args()
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    cfg = TrainConfig(algo="sac", hidden=tuple(a.hidden), method=a.method, matmul_precision=a.precision)
+    cfg = TrainConfig(algo="sac", hidden=tuple(a.hidden), method=a.method, matmul_precision=a.precision, update_impl=a.impl)
     agent = Agent(cfg, torch.device("cpu"))
     buf, demos = filled(100_000, rng), filled(10_000, rng)
     n_demo = cfg.demo_batch if a.method == "silp" else 0
@@ -57,7 +58,8 @@ def main() -> None:
     gemm = sum(e.self_cpu_time_total for e in ka if e.key in ("aten::mm", "aten::addmm"))
     calls = sum(e.count for e in ka if e.key.startswith("aten::"))
     gemms = sum(e.count for e in ka if e.key in ("aten::mm", "aten::addmm"))
-    print(json.dumps({"hidden": a.hidden, "precision": a.precision, "method": a.method, "gemm_share": round(gemm / total, 3),
+    print(json.dumps({"hidden": a.hidden, "precision": a.precision, "method": a.method, "update_impl": "manual" if cfg.manual_update else "autograd",
+                      "gemm_share": round(gemm / total, 3),
                       "gemms_per_update": gemms / a.n, "aten_calls_per_update": calls / a.n,
                       "profiled_ms_per_update": round(total / 1000 / a.n, 2)}))
 

@@ -21,6 +21,7 @@ import torch
 from torch import nn
 
 from trainer.config import TrainConfig
+from trainer.manual_sac import ManualSAC
 from trainer.networks import Actor, Critic, GoalDelta, fold_goal_delta
 from trainer.normalizer import Normalizer
 from trainer.replay import ACT, OBS, Batch
@@ -74,6 +75,7 @@ class Agent:
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
         self.target_entropy = float(cfg.target_entropy)
         self.norm = Normalizer(OBS, cfg.obs_norm, device)
+        self.manual = ManualSAC(self) if cfg.manual_update else None
 
     # ---- acting -------------------------------------------------------------------------
     @torch.no_grad()
@@ -115,6 +117,10 @@ class Agent:
         b = to_tensors(batch, self.device)
         b = b._replace(obs=self.norm(b.obs), next_obs=self.norm(b.next_obs))
         cfg = self.cfg
+        if self.manual is not None:
+            metrics = self.manual.update(b, n_demo)
+            polyak(self.critics_target, self.critics, cfg.tau)
+            return metrics
         alpha = self.log_alpha.exp().detach()
         y = self.td_target(b, alpha)
         critic_loss = sum(((c(b.obs, b.act) - y) ** 2).mean() for c in self.critics)

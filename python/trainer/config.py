@@ -15,6 +15,7 @@ HINDSIGHT = ("final", "closest", "random")
 PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
 WORKSPACE_EXITS = ("collision", "stay")
+UPDATE_IMPLS = ("auto", "manual", "autograd")
 
 
 LEGACY = {
@@ -27,6 +28,11 @@ LEGACY = {
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
 by default now, but runs from before it existed had no such input)."""
+
+
+def manual_supported(cfg: "TrainConfig") -> bool:
+    """Whether trainer/manual_sac.py implements ``cfg``'s update: SAC with plain MLP critics."""
+    return cfg.algo == "sac" and not (cfg.critic_layer_norm or cfg.critic_model_features or cfg.critic_reward_model)
 
 
 class ConfigError(ValueError):
@@ -131,6 +137,11 @@ class TrainConfig:
     deterministic policy (the one evaluation uses) instead of the exploring one, so the
     states it comes to rest in enter the replay buffer and the actor and critics train
     there (ours). 0 (default, the paper): every episode explores."""
+    update_impl: str = "auto"
+    """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py, explicit
+    backward passes, SAC with plain critics), ``autograd``, or ``auto`` (manual where it
+    applies). The same losses and gradients up to float rounding, so not part of a run's
+    identity (like ``device``)."""
     matmul_precision: str = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
@@ -216,6 +227,11 @@ class TrainConfig:
         return self.success_radius if self.eval_success_radius is None else self.eval_success_radius
 
     @property
+    def manual_update(self) -> bool:
+        """Whether updates use trainer/manual_sac.py (:attr:`update_impl`)."""
+        return self.update_impl == "manual" or (self.update_impl == "auto" and manual_supported(self))
+
+    @property
     def run_dir(self) -> Path:
         return self.out / self.name
 
@@ -237,6 +253,10 @@ class TrainConfig:
             raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
         if self.workspace_exit not in WORKSPACE_EXITS:
             raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
+        if self.update_impl not in UPDATE_IMPLS:
+            raise ConfigError(f"unknown update_impl {self.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
+        if self.update_impl == "manual" and not manual_supported(self):
+            raise ConfigError("update_impl manual covers SAC with plain critics only (no critic_layer_norm, critic_model_features, critic_reward_model)")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
@@ -290,7 +310,7 @@ class TrainConfig:
 
     def identity(self) -> dict:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
-        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every"}
+        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every", "update_impl"}
         d = json.loads(self.to_json())
         return {k: v for k, v in d.items() if k not in skip}
 

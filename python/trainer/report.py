@@ -65,7 +65,7 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
     return groups
 
 
-PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies"}
+PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl"}
 """Config fields that may differ between the seeds of one table row."""
 
 

@@ -1,0 +1,241 @@
+"""The SAC update with hand-written gradients: the same losses as ``Agent.update``
+(trainer/agent.py), computed by explicit forward and backward passes through the MLPs
+instead of autograd.
+
+Why: on one CPU thread at batch 256 an update's time is dominated by per-op overhead, not
+by its GEMMs (BENCHMARKS.md, session 8: 1,243 aten calls per update, GEMMs 48 % of the
+time on SB3's network). Autograd records, schedules and accumulates every op; here each
+layer costs a GEMM for its output, one per gradient it needs, a bias sum and a ReLU mask,
+and nothing else. The twin critics' input gradient is taken only for the action columns.
+
+The gradients are those of the autograd losses (tested to float rounding against
+``Agent.update``, tests/python/test_manual_sac.py), with the closed forms of the SAC
+terms: for ``u = mu + std * eps``, ``a = tanh(u)`` and ``logp`` as in ``Actor.sample``,
+``d logp / du = 2 a`` (the tanh correction of Haarnoja et al. 2018, App. C; the Gaussian
+term ``-eps^2 / 2`` does not depend on mu or std once u is reparameterised), ``d logp /
+d log_std = -1`` per component, and ``du / d log_std = std * eps`` (zero where the clamp to
+[LOG_STD_MIN, LOG_STD_MAX] is active). ``torch.min``'s gradient goes to the smaller critic,
+half to each on a tie, as autograd does. ``BF16Linear`` layers run their backward GEMMs
+in bfloat16 too, as autograd does through their casts.
+
+Covers SAC with plain MLP critics (no ``critic_layer_norm``, ``critic_model_features`` or
+``critic_reward_model``); ``config.manual_supported`` says whether a config is covered.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import torch
+from torch import nn
+
+from trainer.config import manual_supported
+from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, BF16Linear
+
+if TYPE_CHECKING:
+    from trainer.agent import Agent, TensorBatch
+
+BF16 = torch.bfloat16
+LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
+
+
+def linears(seq: nn.Sequential) -> list[nn.Linear]:
+    """The Linear layers of an MLP built by ``networks.mlp`` (ReLU between them, nothing else)."""
+    layers = [m for m in seq if isinstance(m, nn.Linear)]
+    others = [m for m in seq if not isinstance(m, (nn.Linear, nn.ReLU))]
+    if others:
+        raise TypeError(f"manual SAC update needs Linear/ReLU MLPs, found {type(others[0]).__name__}")
+    return layers
+
+
+class Tape:
+    """What a forward pass keeps for its backward: each layer's input (in the dtype its GEMM
+    used) and the ReLU outputs."""
+
+    __slots__ = ("inputs", "relu_out")
+
+    def __init__(self) -> None:
+        self.inputs: list[torch.Tensor] = []
+        self.relu_out: list[torch.Tensor] = []
+
+
+def forward(layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tape | None = None) -> torch.Tensor:
+    """``layers`` with ReLU between them (and after the last with ``relu_last``), as
+    ``nn.Sequential`` computes it; with ``tape``, records what :func:`backward` needs."""
+    h = x
+    n = len(layers)
+    for k, lin in enumerate(layers):
+        if isinstance(lin, BF16Linear):
+            hb = h.to(BF16)
+            h = nn.functional.linear(hb, lin.weight.to(BF16), lin.bias.to(BF16)).float()
+            inp = hb
+        else:
+            inp = h
+            h = nn.functional.linear(h, lin.weight, lin.bias)
+        if k < n - 1 or relu_last:
+            h = torch.relu(h)
+            if tape is not None:
+                tape.relu_out.append(h)
+        if tape is not None:
+            tape.inputs.append(inp)
+    return h
+
+
+def backward(
+    layers: list[nn.Linear], tape: Tape, d: torch.Tensor, relu_last: bool, weights: bool = True, input_cols: slice | None = None,
+) -> tuple[list[tuple[torch.Tensor, torch.Tensor]], torch.Tensor | None]:
+    """Backpropagates ``d`` (the loss gradient at the output) through a :func:`forward` pass.
+
+    Returns ``[(dW, db)]`` per layer (empty unless ``weights``) and, with ``input_cols``,
+    the gradient at those columns of the input."""
+    n = len(layers)
+    grads: list[tuple[torch.Tensor, torch.Tensor]] = []
+    if relu_last:
+        d = torch.ops.aten.threshold_backward(d, tape.relu_out[n - 1], 0)
+    dx = None
+    for k in range(n - 1, -1, -1):
+        lin, inp = layers[k], tape.inputs[k]
+        low = isinstance(lin, BF16Linear)
+        db_ = d.to(BF16) if low else d
+        if weights:
+            dw = db_.t().mm(inp)
+            db = db_.sum(0)
+            grads.append((dw.float(), db.float()) if low else (dw, db))
+        if k > 0:
+            w = lin.weight.to(BF16) if low else lin.weight
+            d = db_.mm(w)
+            if low:
+                d = d.float()
+            d = torch.ops.aten.threshold_backward(d, tape.relu_out[k - 1], 0)
+        elif input_cols is not None:
+            w = lin.weight[:, input_cols]
+            dx = db_.mm(w.to(BF16)).float() if low else db_.mm(w)
+    grads.reverse()
+    return grads, dx
+
+
+def assign(layers: list[nn.Linear], grads: list[tuple[torch.Tensor, torch.Tensor]]) -> None:
+    for lin, (dw, db) in zip(layers, grads):
+        lin.weight.grad = dw
+        lin.bias.grad = db
+
+
+class ManualSAC:
+    """``Agent.update`` for SAC with explicit gradients; holds views of the agent's networks
+    and steps the agent's own optimisers, so checkpoints and exports are unchanged."""
+
+    def __init__(self, agent: "Agent") -> None:
+        if not manual_supported(agent.cfg):
+            raise ValueError("manual SAC update: this configuration needs the autograd update")
+        self.agent = agent
+        self.actor_body = linears(agent.actor.body)
+        self.critics = [linears(c.q) for c in agent.critics]
+        self.targets = [linears(c.q) for c in agent.critics_target]
+        self.pre = agent.actor.pre  # the critics' pre is the same map (GoalDelta or identity)
+
+    def sample(self, x: torch.Tensor, tape: Tape | None = None):
+        """``Actor.sample`` on pre-processed input ``x``: (a, logp, mu, log_std_raw, std, eps)."""
+        actor = self.agent.actor
+        h = forward(self.actor_body, x, relu_last=True, tape=tape)
+        mu = actor.mu(h)
+        assert actor.log_std is not None
+        ls_raw = actor.log_std(h)
+        log_std = ls_raw.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        std = log_std.exp()
+        eps = torch.randn_like(mu)
+        u = mu + std * eps
+        a = torch.tanh(u)
+        logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
+        logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
+        return a, logp, mu, ls_raw, std, eps, h
+
+    def q(self, nets: list[list[nn.Linear]], x: torch.Tensor, act: torch.Tensor, tapes: list[Tape] | None = None) -> list[torch.Tensor]:
+        inp = torch.cat([x, act], -1)
+        return [forward(layers, inp, relu_last=False, tape=None if tapes is None else tapes[i]).squeeze(-1) for i, layers in enumerate(nets)]
+
+    @torch.no_grad()
+    def update(self, b: "TensorBatch", n_demo: int) -> dict[str, float]:
+        ag, cfg = self.agent, self.agent.cfg
+        alpha = ag.log_alpha.exp()
+        x, x2 = self.pre(b.obs), self.pre(b.next_obs)
+        n = len(x)
+
+        # TD target (Agent.td_target)
+        a2, logp2, *_ = self.sample(x2)
+        t1, t2 = self.q(self.targets, x2, a2)
+        y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(t1, t2) - alpha * logp2)
+        if cfg.q_target_max is not None:
+            y = y.clamp(max=cfg.q_target_max)
+
+        # critics: sum over the two of mean((Q - y)^2)
+        tapes = [Tape(), Tape()]
+        qs = self.q(self.critics, x, b.act, tapes)
+        critic_loss = torch.zeros(())
+        for layers, tape, q in zip(self.critics, tapes, qs):
+            err = q - y
+            critic_loss = critic_loss + (err * err).mean()
+            grads, _ = backward(layers, tape, (2.0 / n * err).unsqueeze(-1), relu_last=False)
+            assign(layers, grads)
+        ag.critic_opt.step()
+        metrics = {"losses/critic": critic_loss.item()}
+
+        # actor: lambda1 * sum J + lambda2 * BC (with demos) or mean J
+        atape = Tape()
+        a, logp, mu, ls_raw, std, eps, h = self.sample(x, atape)
+        ctapes = [Tape(), Tape()]
+        q1, q2 = self.q(self.critics, x, a, ctapes)
+        j = alpha * logp - torch.min(q1, q2)
+        w = cfg.lambda1 if n_demo > 0 else 1.0 / n
+        g_mu_bc = None
+        if n_demo > 0:
+            pi_d = torch.tanh(mu[-n_demo:])
+            obs_d, act_d = x[-n_demo:], b.act[-n_demo:]
+            if cfg.q_filter:
+                q_demo = torch.maximum(torch.min(*self.q(self.critics, obs_d, act_d)), b.demo_return[-n_demo:])
+                q_filter = (q_demo > torch.min(*self.q(self.critics, obs_d, pi_d))).float()
+            else:
+                q_filter = torch.ones(n_demo)
+            diff = pi_d - act_d
+            bc = (q_filter * (diff * diff).sum(-1)).sum()
+            actor_loss = cfg.lambda1 * j.sum() + cfg.lambda2 * bc
+            g_mu_bc = (cfg.lambda2 * 2.0) * q_filter.unsqueeze(-1) * diff * (1.0 - pi_d * pi_d)
+            metrics["losses/bc"] = bc.item()
+            metrics["charts/q_filter_rate"] = q_filter.mean().item()
+        else:
+            actor_loss = j.mean()
+        # d(-w min(q1, q2)) / dq_i: to the smaller critic, half each on a tie (torch.min)
+        tie = (q1 == q2).float() * 0.5
+        d1 = -w * ((q1 < q2).float() + tie)
+        d2 = -w * ((q2 < q1).float() + tie)
+        na = b.act.shape[-1]
+        cols = slice(x.shape[-1], x.shape[-1] + na)
+        da = None
+        for layers, tape, d in zip(self.critics, ctapes, (d1, d2)):
+            _, dx = backward(layers, tape, d.unsqueeze(-1), relu_last=False, weights=False, input_cols=cols)
+            da = dx if da is None else da + dx
+        assert da is not None
+        g_u = da * (1.0 - a * a) + (w * alpha * 2.0) * a
+        g_mu = g_u
+        if g_mu_bc is not None:
+            g_mu = g_u.clone()
+            g_mu[-n_demo:] += g_mu_bc
+        in_range = (ls_raw >= LOG_STD_MIN) & (ls_raw <= LOG_STD_MAX)
+        g_ls = (g_u * std * eps - w * alpha) * in_range
+        actor = ag.actor
+        assert actor.log_std is not None
+        actor.mu.weight.grad, actor.mu.bias.grad = g_mu.t().mm(h), g_mu.sum(0)
+        actor.log_std.weight.grad, actor.log_std.bias.grad = g_ls.t().mm(h), g_ls.sum(0)
+        dh = g_mu.mm(actor.mu.weight) + g_ls.mm(actor.log_std.weight)
+        grads, _ = backward(self.actor_body, atape, dh, relu_last=True)
+        assign(self.actor_body, grads)
+        ag.actor_opt.step()
+        metrics["losses/actor"] = actor_loss.item()
+
+        # temperature: -mean(log_alpha (logp + H))
+        c = logp + ag.target_entropy
+        metrics["losses/alpha"] = -(ag.log_alpha * c).mean().item()
+        ag.log_alpha.grad = -c.mean().reshape(1)
+        ag.alpha_opt.step()
+        metrics["charts/alpha"] = alpha.item()
+        return metrics

@@ -1,0 +1,75 @@
+"""trainer/manual_sac.py: the hand-written SAC gradients against autograd's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from trainer.agent import Agent
+from trainer.config import ConfigError, TrainConfig
+from trainer.replay import ReplayBuffer
+
+
+def batches(n: int, seed: int = 0) -> list:
+    rng = np.random.default_rng(seed)
+    size = 4000
+    buf = ReplayBuffer(size)
+    done = (rng.random(size) < 0.1).astype(float)
+    buf.add_episode(rng.normal(size=(size, 15)), rng.uniform(-1, 1, (size, 3)), -rng.random(size), rng.normal(size=(size, 15)), done,
+                    demo_return=np.where(rng.random(size) < 0.5, -rng.random(size) * 3, -np.inf))
+    return [buf.sample(rng, 128) for _ in range(n)]
+
+
+def trained(impl: str, bs: list, n_demo: int, **kw) -> tuple[Agent, list[dict]]:
+    torch.manual_seed(0)
+    agent = Agent(TrainConfig(update_impl=impl, method="silp" if n_demo else "baseline", **kw), torch.device("cpu"))
+    return agent, [agent.update(b, n_demo) for b in bs]
+
+
+def params(agent: Agent) -> dict[str, torch.Tensor]:
+    nets = {"actor": agent.actor, "critics": agent.critics, "critics_target": agent.critics_target}
+    out = {f"{k}.{n}": p.detach() for k, net in nets.items() for n, p in net.named_parameters()}
+    out["log_alpha"] = agent.log_alpha.detach()
+    return out
+
+
+@pytest.mark.parametrize(
+    "kw, n_demo",
+    [
+        ({"hidden": (32, 32)}, 0),
+        ({"hidden": (32, 32)}, 16),
+        ({"hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
+        ({"hidden": (32, 16), "goal_delta": False, "q_target_max": 1.0, "q_filter": False}, 16),
+        ({"hidden": (32, 16), "n_step": 3}, 0),
+    ],
+)
+def test_manual_update_matches_autograd(kw, n_demo):
+    """Eight updates from the same initialisation, batches and random stream: every
+    parameter, the temperature and every logged loss agree to float rounding."""
+    bs = batches(8)
+    auto, m_auto = trained("autograd", bs, n_demo, **kw)
+    man, m_man = trained("manual", bs, n_demo, **kw)
+    assert auto.manual is None and man.manual is not None
+    pa, pm = params(auto), params(man)
+    assert pa.keys() == pm.keys()
+    for k in pa:
+        scale = pa[k].abs().max().item() + 1e-6
+        assert (pa[k] - pm[k]).abs().max().item() <= 1e-5 * scale, k
+    assert any((p - q).abs().max() > 0 for p, q in zip(params(trained("manual", bs[:1], n_demo, **kw)[0]).values(), pm.values()))
+    for a, m in zip(m_auto, m_man):
+        assert a.keys() == m.keys()
+        for k in a:
+            assert m[k] == pytest.approx(a[k], rel=1e-4, abs=1e-6), k
+
+
+def test_auto_picks_manual_where_it_applies():
+    assert TrainConfig().manual_update and not TrainConfig(algo="ddpg").manual_update
+    assert not TrainConfig(critic_layer_norm=True).manual_update
+    assert not TrainConfig(update_impl="autograd").manual_update
+    with pytest.raises(ConfigError, match="plain critics"):
+        TrainConfig(update_impl="manual", critic_model_features=True).validate()
+    with pytest.raises(ConfigError, match="auto, manual, autograd"):
+        TrainConfig(update_impl="jax").validate()
+    # how gradients are computed is not part of a run's identity (a resume may switch)
+    assert TrainConfig(update_impl="autograd").identity() == TrainConfig().identity()
