@@ -50,13 +50,14 @@ def linears(seq: nn.Sequential) -> list[nn.Linear]:
 
 
 class Tape:
-    """What a forward pass keeps for its backward: each layer's input (in the dtype its GEMM
-    used) and the ReLU outputs."""
+    """What a forward pass keeps for its backward: each layer's input and weight (in the
+    dtype its GEMM used) and the ReLU outputs."""
 
-    __slots__ = ("inputs", "relu_out")
+    __slots__ = ("inputs", "weights", "relu_out")
 
     def __init__(self) -> None:
         self.inputs: list[torch.Tensor] = []
+        self.weights: list[torch.Tensor] = []
         self.relu_out: list[torch.Tensor] = []
 
 
@@ -67,35 +68,38 @@ def forward(layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tap
     n = len(layers)
     for k, lin in enumerate(layers):
         if isinstance(lin, BF16Linear):
-            hb = h.to(BF16)
-            h = nn.functional.linear(hb, lin.weight.to(BF16), lin.bias.to(BF16)).float()
-            inp = hb
+            inp, w = h.to(BF16), lin.weight.to(BF16)
+            h = nn.functional.linear(inp, w, lin.bias.to(BF16)).float()
         else:
-            inp = h
-            h = nn.functional.linear(h, lin.weight, lin.bias)
+            inp, w = h, lin.weight
+            h = nn.functional.linear(h, w, lin.bias)
         if k < n - 1 or relu_last:
-            h = torch.relu(h)
+            h = h.relu_()
             if tape is not None:
                 tape.relu_out.append(h)
         if tape is not None:
             tape.inputs.append(inp)
+            tape.weights.append(w)
     return h
 
 
 def backward(
     layers: list[nn.Linear], tape: Tape, d: torch.Tensor, relu_last: bool, weights: bool = True, input_cols: slice | None = None,
+    rows: int | slice | None = None,
 ) -> tuple[list[tuple[torch.Tensor, torch.Tensor]], torch.Tensor | None]:
     """Backpropagates ``d`` (the loss gradient at the output) through a :func:`forward` pass.
 
-    Returns ``[(dW, db)]`` per layer (empty unless ``weights``) and, with ``input_cols``,
-    the gradient at those columns of the input."""
+    ``rows`` (a slice, or ``n`` for the first n) picks the rows of the pass that ``d``
+    belongs to; the others get no gradient. Returns ``[(dW, db)]`` per layer (empty unless
+    ``weights``) and, with ``input_cols``, the gradient at those columns of the input."""
     n = len(layers)
+    r = slice(None) if rows is None else slice(rows) if isinstance(rows, int) else rows
     grads: list[tuple[torch.Tensor, torch.Tensor]] = []
     if relu_last:
-        d = torch.ops.aten.threshold_backward(d, tape.relu_out[n - 1], 0)
+        d = torch.ops.aten.threshold_backward(d, tape.relu_out[n - 1][r], 0)
     dx = None
     for k in range(n - 1, -1, -1):
-        lin, inp = layers[k], tape.inputs[k]
+        lin, inp = layers[k], tape.inputs[k][r]
         low = isinstance(lin, BF16Linear)
         db_ = d.to(BF16) if low else d
         if weights:
@@ -103,14 +107,14 @@ def backward(
             db = db_.sum(0)
             grads.append((dw.float(), db.float()) if low else (dw, db))
         if k > 0:
-            w = lin.weight.to(BF16) if low else lin.weight
-            d = db_.mm(w)
+            d = db_.mm(tape.weights[k])
             if low:
                 d = d.float()
-            d = torch.ops.aten.threshold_backward(d, tape.relu_out[k - 1], 0)
+            d = torch.ops.aten.threshold_backward(d, tape.relu_out[k - 1][r], 0)
         elif input_cols is not None:
-            w = lin.weight[:, input_cols]
-            dx = db_.mm(w.to(BF16)).float() if low else db_.mm(w)
+            dx = db_.mm(tape.weights[k][:, input_cols])
+            if low:
+                dx = dx.float()
     grads.reverse()
     return grads, dx
 
@@ -134,22 +138,6 @@ class ManualSAC:
         self.targets = [linears(c.q) for c in agent.critics_target]
         self.pre = agent.actor.pre  # the critics' pre is the same map (GoalDelta or identity)
 
-    def sample(self, x: torch.Tensor, tape: Tape | None = None):
-        """``Actor.sample`` on pre-processed input ``x``: (a, logp, mu, log_std_raw, std, eps)."""
-        actor = self.agent.actor
-        h = forward(self.actor_body, x, relu_last=True, tape=tape)
-        mu = actor.mu(h)
-        assert actor.log_std is not None
-        ls_raw = actor.log_std(h)
-        log_std = ls_raw.clamp(LOG_STD_MIN, LOG_STD_MAX)
-        std = log_std.exp()
-        eps = torch.randn_like(mu)
-        u = mu + std * eps
-        a = torch.tanh(u)
-        logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
-        logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
-        return a, logp, mu, ls_raw, std, eps, h
-
     def q(self, nets: list[list[nn.Linear]], x: torch.Tensor, act: torch.Tensor, tapes: list[Tape] | None = None) -> list[torch.Tensor]:
         inp = torch.cat([x, act], -1)
         return [forward(layers, inp, relu_last=False, tape=None if tapes is None else tapes[i]).squeeze(-1) for i, layers in enumerate(nets)]
@@ -157,12 +145,28 @@ class ManualSAC:
     @torch.no_grad()
     def update(self, b: "TensorBatch", n_demo: int) -> dict[str, float]:
         ag, cfg = self.agent, self.agent.cfg
+        actor = ag.actor
+        assert actor.log_std is not None
         alpha = ag.log_alpha.exp()
-        x, x2 = self.pre(b.obs), self.pre(b.next_obs)
-        n = len(x)
+        n = len(b.obs)
+        # One actor pass over [s'; s] (its weights do not change before its own step): rows
+        # :n feed the TD target, rows n: the actor loss. Noise in Actor.sample's order.
+        xx = self.pre(torch.cat([b.next_obs, b.obs]))
+        x2, x = xx[:n], xx[n:]
+        atape = Tape()
+        h = forward(self.actor_body, xx, relu_last=True, tape=atape)
+        mu_all, ls_all = actor.mu(h), actor.log_std(h)
+        log_std = ls_all.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        std_all = log_std.exp()
+        eps_all = torch.cat([torch.randn_like(mu_all[:n]), torch.randn_like(mu_all[n:])])
+        u = mu_all + std_all * eps_all
+        a_all = torch.tanh(u)
+        logp_all = (-0.5 * ((u - mu_all) / std_all) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
+        logp_all = logp_all - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
+        a2, logp2 = a_all[:n], logp_all[:n]
+        a, logp, mu, ls_raw, std, eps = a_all[n:], logp_all[n:], mu_all[n:], ls_all[n:], std_all[n:], eps_all[n:]
 
         # TD target (Agent.td_target)
-        a2, logp2, *_ = self.sample(x2)
         t1, t2 = self.q(self.targets, x2, a2)
         y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(t1, t2) - alpha * logp2)
         if cfg.q_target_max is not None:
@@ -180,20 +184,23 @@ class ManualSAC:
         ag.critic_opt.step()
         metrics = {"losses/critic": critic_loss.item()}
 
-        # actor: lambda1 * sum J + lambda2 * BC (with demos) or mean J
-        atape = Tape()
-        a, logp, mu, ls_raw, std, eps, h = self.sample(x, atape)
+        # actor: lambda1 * sum J + lambda2 * BC (with demos) or mean J. The updated critics
+        # see (s, a~) for J and, on the demo rows, (s_d, a_d) and (s_d, pi(s_d)) for the
+        # Q-filter, in one pass; only the first n rows are backpropagated.
         ctapes = [Tape(), Tape()]
-        q1, q2 = self.q(self.critics, x, a, ctapes)
+        if n_demo > 0:
+            pi_d, obs_d, act_d = torch.tanh(mu[-n_demo:]), x[-n_demo:], b.act[-n_demo:]
+            q1, q2 = self.q(self.critics, torch.cat([x, obs_d, obs_d]), torch.cat([a, act_d, pi_d]), ctapes)
+            (q1, qd1, qp1), (q2, qd2, qp2) = (torch.split(q1, [n, n_demo, n_demo]), torch.split(q2, [n, n_demo, n_demo]))
+        else:
+            q1, q2 = self.q(self.critics, x, a, ctapes)
         j = alpha * logp - torch.min(q1, q2)
         w = cfg.lambda1 if n_demo > 0 else 1.0 / n
         g_mu_bc = None
         if n_demo > 0:
-            pi_d = torch.tanh(mu[-n_demo:])
-            obs_d, act_d = x[-n_demo:], b.act[-n_demo:]
             if cfg.q_filter:
-                q_demo = torch.maximum(torch.min(*self.q(self.critics, obs_d, act_d)), b.demo_return[-n_demo:])
-                q_filter = (q_demo > torch.min(*self.q(self.critics, obs_d, pi_d))).float()
+                q_demo = torch.maximum(torch.min(qd1, qd2), b.demo_return[-n_demo:])
+                q_filter = (q_demo > torch.min(qp1, qp2)).float()
             else:
                 q_filter = torch.ones(n_demo)
             diff = pi_d - act_d
@@ -212,7 +219,7 @@ class ManualSAC:
         cols = slice(x.shape[-1], x.shape[-1] + na)
         da = None
         for layers, tape, d in zip(self.critics, ctapes, (d1, d2)):
-            _, dx = backward(layers, tape, d.unsqueeze(-1), relu_last=False, weights=False, input_cols=cols)
+            _, dx = backward(layers, tape, d.unsqueeze(-1), relu_last=False, weights=False, input_cols=cols, rows=n)
             da = dx if da is None else da + dx
         assert da is not None
         g_u = da * (1.0 - a * a) + (w * alpha * 2.0) * a
@@ -222,12 +229,11 @@ class ManualSAC:
             g_mu[-n_demo:] += g_mu_bc
         in_range = (ls_raw >= LOG_STD_MIN) & (ls_raw <= LOG_STD_MAX)
         g_ls = (g_u * std * eps - w * alpha) * in_range
-        actor = ag.actor
-        assert actor.log_std is not None
-        actor.mu.weight.grad, actor.mu.bias.grad = g_mu.t().mm(h), g_mu.sum(0)
-        actor.log_std.weight.grad, actor.log_std.bias.grad = g_ls.t().mm(h), g_ls.sum(0)
+        h_a = h[n:]
+        actor.mu.weight.grad, actor.mu.bias.grad = g_mu.t().mm(h_a), g_mu.sum(0)
+        actor.log_std.weight.grad, actor.log_std.bias.grad = g_ls.t().mm(h_a), g_ls.sum(0)
         dh = g_mu.mm(actor.mu.weight) + g_ls.mm(actor.log_std.weight)
-        grads, _ = backward(self.actor_body, atape, dh, relu_last=True)
+        grads, _ = backward(self.actor_body, atape, dh, relu_last=True, rows=slice(n, None))
         assign(self.actor_body, grads)
         ag.actor_opt.step()
         metrics["losses/actor"] = actor_loss.item()
