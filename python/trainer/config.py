@@ -16,6 +16,7 @@ PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
 WORKSPACE_EXITS = ("collision", "stay")
 UPDATE_IMPLS = ("auto", "manual", "autograd")
+PRM_STARTS = ("start", "final")
 
 
 LEGACY = {
@@ -23,7 +24,7 @@ LEGACY = {
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
-    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0,
+    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -171,6 +172,9 @@ class TrainConfig:
     its start configuration, and a path that reaches the goal when stepped through the
     episode's env joins the demo buffer (trainer/demos.py ``plan_prm_demos``). It hands the
     learner the detours its own episodes did not find. SILP only; 0 is off."""
+    prm_demos_from: str = "start"
+    """Where a PRM demo starts: ``start``, the episode's start configuration, or ``final``,
+    the last state the episode visited (where its policy stopped short of the goal)."""
     silp_finish_radius: float = 0.15
     """Goal-completion demos (ours, not the paper's; on by default since session 4,
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
@@ -268,6 +272,8 @@ class TrainConfig:
                 raise ConfigError(f"{f} must be a finite radius > 0 (metres), got {v}")
         if self.prm_demos < 0:
             raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.prm_demos}")
+        if self.prm_demos_from not in PRM_STARTS:
+            raise ConfigError(f"unknown prm_demos_from {self.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
         if self.prm_demos and self.method != "silp":
             raise ConfigError(f"prm_demos fills the SILP demo buffer; it needs method silp, not {self.method!r}")
         if not (math.isfinite(self.silp_finish_radius) and self.silp_finish_radius >= 0):

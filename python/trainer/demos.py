@@ -96,7 +96,8 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
 class PrmDemos:
     """Demos from the PRM baseline for the episodes a policy did not finish (``cfg.prm_demos``
     samples; ours, not the paper's). Episode ``i`` of a batch is planned by
-    ``silp.prm_plan(start joints, obstacle, goal, samples, seed=split_seed(seed, i))`` and its
+    ``silp.prm_plan(joints, obstacle, goal, samples, seed=split_seed(seed, i))`` from its
+    start state or, with ``cfg.prm_demos_from == "final"``, its last visited state, and its
     path is stepped through an env reset to the same episode (``Env.reset_to``), so every row
     is a real transition with the env's reward. A path is kept only if it reaches the goal
     without a collision or a clipped action; rows of every kept path come in episode order,
@@ -114,7 +115,7 @@ class PrmDemos:
     def __call__(self, e: Episodes, seed: int) -> tuple[np.ndarray, ...]:
         rows: list[list[np.ndarray]] = []
         for i in np.flatnonzero(~e.success):
-            s0 = e.visited[0, i]
+            s0 = e.visited[0 if self.cfg.prm_demos_from == "start" else e.length[i], i]
             plan = silp.prm_plan(s0[:3], s0[6:12], s0[12:15], samples=self.cfg.prm_demos, seed=silp.split_seed(seed, int(i)))
             if plan["outcome"] != "found":
                 continue

@@ -234,6 +234,13 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     assert (rew[done > 0] == 1.0).all() and (rew[done == 0] < 0).all() and np.abs(act).max() <= 1.0
     starts = np.flatnonzero(np.r_[True, done[:-1] > 0])  # each path starts at its episode's start state
     np.testing.assert_array_equal(obs[starts], e.visited[0, : len(starts)])
+    final = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="final"))
+    e = run_episodes(venv, silp.split_seed(5, 1), lambda o: np.full((len(o), 3), 0.3))  # drifting off, mostly into the walls
+    obs, act, rew, nxt, done, g = final(e, seed=3)
+    starts = np.flatnonzero(np.r_[True, done[:-1] > 0])
+    ends = e.visited[e.length, np.arange(len(e.length))]
+    assert final.paths_kept >= 1 and all((np.abs(ends - o).max(axis=1) == 0).any() for o in obs[starts])
+    np.testing.assert_allclose(silp.Robot().f_s(obs, act), nxt, atol=1e-9)
     e.success[:] = True
     assert len(prm(e, seed=3)[0]) == 0  # nothing to plan when every episode reached its goal
 
@@ -243,7 +250,7 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
         t.collect()  # the random phase: both runs see the same episodes
         sizes[n] = len(t.demos)
     assert t.prm_demos is not None and sizes[100] - sizes[0] > 50
-    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}):
+    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}):
         with pytest.raises(ConfigError, match="prm_demos"):
             TrainConfig(**bad).validate()
 
@@ -259,9 +266,9 @@ def test_eval_success_radius_sets_the_evaluation_ball(tmp_path):
         with pytest.raises(ConfigError, match="eval_success_radius"):
             TrainConfig(eval_success_radius=bad).validate()
     old = json.loads(TrainConfig().to_json())
-    del old["eval_success_radius"], old["prm_demos"]
+    del old["eval_success_radius"], old["prm_demos"], old["prm_demos_from"]
     back = TrainConfig.from_json(json.dumps(old))
-    assert back.eval_success_radius is None and back.prm_demos == 0
+    assert back.eval_success_radius is None and back.prm_demos == 0 and back.prm_demos_from == "start"
     train(tmp_path / "cli", "--method", "silp", "--prm-demos", "50", "--success-radius", "0.03", "--eval-success-radius", "0.05")
     run = tmp_path / "cli" / "task2_sac_silp_s0"
     cfg = json.loads((run / "config.json").read_text())
