@@ -67,13 +67,18 @@ def forward(layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tap
     h = x
     n = len(layers)
     for k, lin in enumerate(layers):
+        relu = k < n - 1 or relu_last
         if isinstance(lin, BF16Linear):
-            inp, w = h.to(BF16), lin.weight.to(BF16)
-            h = nn.functional.linear(inp, w, lin.bias.to(BF16)).float()
+            inp, w = (h if h.dtype == BF16 else h.to(BF16)), lin.weight.to(BF16)
+            h = nn.functional.linear(inp, w, lin.bias.to(BF16))
+            # Between two bf16 layers the ReLU runs on the bf16 output: exactly what the
+            # float round trip (.float(), ReLU, .to(bf16)) of BF16Linear gives, two casts less.
+            if not (relu and k + 1 < n and isinstance(layers[k + 1], BF16Linear)):
+                h = h.float()
         else:
             inp, w = h, lin.weight
             h = nn.functional.linear(h, w, lin.bias)
-        if k < n - 1 or relu_last:
+        if relu:
             h = h.relu_()
             if tape is not None:
                 tape.relu_out.append(h)
@@ -101,16 +106,17 @@ def backward(
     for k in range(n - 1, -1, -1):
         lin, inp = layers[k], tape.inputs[k][r]
         low = isinstance(lin, BF16Linear)
-        db_ = d.to(BF16) if low else d
+        db_ = d.to(BF16) if low and d.dtype != BF16 else d
         if weights:
             dw = db_.t().mm(inp)
             db = db_.sum(0)
             grads.append((dw.float(), db.float()) if low else (dw, db))
         if k > 0:
             d = db_.mm(tape.weights[k])
-            if low:
+            below = tape.relu_out[k - 1][r]
+            if d.dtype != below.dtype:  # a bf16 ReLU output (see forward) keeps d in bf16
                 d = d.float()
-            d = torch.ops.aten.threshold_backward(d, tape.relu_out[k - 1][r], 0)
+            d = torch.ops.aten.threshold_backward(d, below, 0)
         elif input_cols is not None:
             dx = db_.mm(tape.weights[k][:, input_cols])
             if low:
