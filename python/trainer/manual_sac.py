@@ -181,7 +181,7 @@ class ManualSAC:
         # critics: sum over the two of mean((Q - y)^2)
         tapes = [Tape(), Tape()]
         qs = self.q(self.critics, x, b.act, tapes)
-        critic_loss = torch.zeros(())
+        critic_loss = torch.zeros((), device=x.device)
         for layers, tape, q in zip(self.critics, tapes, qs):
             err = q - y
             critic_loss = critic_loss + (err * err).mean()
@@ -208,7 +208,7 @@ class ManualSAC:
                 q_demo = torch.maximum(torch.min(qd1, qd2), b.demo_return[-n_demo:])
                 q_filter = (q_demo > torch.min(qp1, qp2)).float()
             else:
-                q_filter = torch.ones(n_demo)
+                q_filter = torch.ones(n_demo, device=x.device)
             diff = pi_d - act_d
             bc = (q_filter * (diff * diff).sum(-1)).sum()
             actor_loss = cfg.lambda1 * j.sum() + cfg.lambda2 * bc
