@@ -16,7 +16,7 @@ PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
 WORKSPACE_EXITS = ("collision", "stay")
 UPDATE_IMPLS = ("auto", "manual", "autograd")
-PRM_STARTS = ("start", "final")
+PRM_STARTS = ("start", "final", "both")
 
 
 LEGACY = {
@@ -173,8 +173,9 @@ class TrainConfig:
     episode's env joins the demo buffer (trainer/demos.py ``plan_prm_demos``). It hands the
     learner the detours its own episodes did not find. SILP only; 0 is off."""
     prm_demos_from: str = "start"
-    """Where a PRM demo starts: ``start``, the episode's start configuration, or ``final``,
-    the last state the episode visited (where its policy stopped short of the goal)."""
+    """Where a PRM demo starts: ``start``, the episode's start configuration, ``final``, the
+    last state the episode visited (where its policy stopped short of the goal), or
+    ``both`` (two demos per missed episode)."""
     silp_finish_radius: float = 0.15
     """Goal-completion demos (ours, not the paper's; on by default since session 4,
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of

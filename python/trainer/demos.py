@@ -96,13 +96,16 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
 class PrmDemos:
     """Demos from the PRM baseline for the episodes a policy did not finish (``cfg.prm_demos``
     samples; ours, not the paper's). Episode ``i`` of a batch is planned by
-    ``silp.prm_plan(joints, obstacle, goal, samples, seed=split_seed(seed, i))`` from its
-    start state or, with ``cfg.prm_demos_from == "final"``, its last visited state, and its
+    ``silp.prm_plan(joints, obstacle, goal, samples, seed=split_seed(seed + j, i))`` from its
+    start state and/or its last visited state (``cfg.prm_demos_from``; j counts the plans of
+    the episode), and each
     path is stepped through an env reset to the same episode (``Env.reset_to``), so every row
     is a real transition with the env's reward. A path is kept only if it reaches the goal
     without a collision or a clipped action; rows of every kept path come in episode order,
-    as ``(obs, act, rew, next_obs, done, demo_return)`` like :func:`plan_silp_demos`
-    (``demo_return``: :func:`path_returns` when ``cfg.q_filter_return`` is "all", else -inf)."""
+    as ``(obs, act, rew, next_obs, done, demo_return)`` like :func:`plan_silp_demos`.
+    ``demo_return`` is :func:`path_returns` unless ``cfg.q_filter_return`` is "off" (-inf):
+    like the goal-completion rows, these moves were checked (here: stepped in the env), so
+    the return of the rest of the path is a true lower bound on Q*(s, a) under "finish" too."""
 
     def __init__(self, cfg: TrainConfig) -> None:
         self.cfg = cfg
@@ -114,21 +117,24 @@ class PrmDemos:
 
     def __call__(self, e: Episodes, seed: int) -> tuple[np.ndarray, ...]:
         rows: list[list[np.ndarray]] = []
+        where = self.cfg.prm_demos_from
         for i in np.flatnonzero(~e.success):
-            s0 = e.visited[0 if self.cfg.prm_demos_from == "start" else e.length[i], i]
-            plan = silp.prm_plan(s0[:3], s0[6:12], s0[12:15], samples=self.cfg.prm_demos, seed=silp.split_seed(seed, int(i)))
-            if plan["outcome"] != "found":
-                continue
-            self.paths_found += 1
-            path = self._step_path(s0, plan["actions"])
-            if path is not None:
-                self.paths_kept += 1
-                rows.append(path)
+            starts = [0] if where == "start" else [int(e.length[i])] if where == "final" else [0, int(e.length[i])]
+            for j, t in enumerate(starts):
+                s0 = e.visited[t, i]
+                plan = silp.prm_plan(s0[:3], s0[6:12], s0[12:15], samples=self.cfg.prm_demos, seed=silp.split_seed(seed + j, int(i)))
+                if plan["outcome"] != "found":
+                    continue
+                self.paths_found += 1
+                path = self._step_path(s0, plan["actions"])
+                if path is not None:
+                    self.paths_kept += 1
+                    rows.append(path)
         if not rows:
             return (np.zeros((0, 15)), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 15)), np.zeros(0), np.zeros(0))
         obs, act, rew, next_obs, done = (np.concatenate([p[j] for p in rows]) for j in range(5))
         g = np.full(len(rew), -np.inf)
-        if self.cfg.q_filter_return == "all":
+        if self.cfg.q_filter_return != "off":  # stepped in the env: every row's return is known
             episode = np.concatenate([np.full(len(p[0]), k) for k, p in enumerate(rows)])
             g = path_returns(rew, done, obs, next_obs, episode, self.cfg.gamma)
         return obs, act, rew, next_obs, done, g

@@ -241,6 +241,12 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     ends = e.visited[e.length, np.arange(len(e.length))]
     assert final.paths_kept >= 1 and all((np.abs(ends - o).max(axis=1) == 0).any() for o in obs[starts])
     np.testing.assert_allclose(silp.Robot().f_s(obs, act), nxt, atol=1e-9)
+    both = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="both", q_filter_return="finish"))
+    obs_b, _, _, _, done_b, g_b = both(e, seed=3)
+    firsts = obs_b[np.flatnonzero(np.r_[True, done_b[:-1] > 0])]
+    at = lambda states: [(np.abs(states - o).max(axis=1) == 0).any() for o in firsts]  # noqa: E731
+    assert any(at(e.visited[0])) and any(at(ends)) and all(np.logical_or(at(e.visited[0]), at(ends)))
+    assert np.isfinite(g_b).all() and (g_b[done_b > 0] == 1.0).all()  # known returns under "finish"
     e.success[:] = True
     assert len(prm(e, seed=3)[0]) == 0  # nothing to plan when every episode reached its goal
 
