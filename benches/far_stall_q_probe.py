@@ -1,0 +1,80 @@
+"""What the critics of a run think at its far stalls: for every ``far_stall`` line of
+``benches/failure_modes.py``'s output, replay the episode with the run's checkpointed actor
+(deterministic) to its final state s, then compare
+
+- ``q_pi``: the twin-critic minimum at the policy's own action there (|a| ~ 0: it stays),
+  against ``g_stay`` = -|ee - g| / (1 - gamma), the true return of staying forever;
+- ``q_prm``: the critics' value of the first action of a PRM path from s to the goal
+  (``silp.prm_plan``, ``--samples``), against ``g_prm``, the true discounted return of that
+  path stepped through the env (it reaches the goal: +1 at the end).
+
+A critic that ranks ``q_pi`` above ``q_prm`` although ``g_prm`` > ``g_stay`` prefers standing
+still to a path it could be shown; one that ranks them right while the actor still stays
+is an actor that does not follow its critic.
+
+Usage: python benches/far_stall_q_probe.py RUN_DIR FAILURES.jsonl [--samples 500] [--task 2]
+Prints one JSON line per far stall.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import torch
+
+import silp
+from trainer.checkpoint import load_agent
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("run_dir")
+    p.add_argument("failures")
+    p.add_argument("--samples", type=int, default=500)
+    p.add_argument("--task", type=int, default=2)
+    p.add_argument("--seed", type=int, default=12345)
+    p.add_argument("--success-radius", type=float, default=0.05)
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    cfg, agent = load_agent(a.run_dir)
+    env = silp.Env(task=a.task, max_steps=cfg.max_steps, success_radius=a.success_radius)
+    path_env = silp.Env(task=a.task, max_steps=100_000, success_radius=a.success_radius)
+
+    def q(s: np.ndarray, act: np.ndarray) -> float:
+        o = agent.norm(torch.as_tensor(s[None], dtype=torch.float32))
+        with torch.no_grad():
+            return float(agent.q_min(agent.critics, o, torch.as_tensor(act[None], dtype=torch.float32))[0])
+
+    for line in open(a.failures):
+        d = json.loads(line)
+        if d.get("kind") != "far_stall":
+            continue
+        obs = env.reset(silp.split_seed(a.seed, d["draw"]))
+        for _ in range(cfg.max_steps):
+            obs, _r, term, trunc, *_ = env.step(agent.act(obs[None], False, np.random.default_rng(0))[0])
+            if term or trunc:
+                break
+        s = obs.copy()
+        a_pi = agent.act(s[None], False, np.random.default_rng(0))[0]
+        out = {"draw": d["draw"], "dist": round(float(np.linalg.norm(s[3:6] - s[12:15])), 3), "a_pi_max": round(float(np.abs(a_pi).max()), 4),
+               "q_pi": round(q(s, a_pi), 2), "g_stay": round(-float(np.linalg.norm(s[3:6] - s[12:15])) / (1 - cfg.gamma), 2)}
+        plan = silp.prm_plan(s[:3], s[6:12], s[12:15], samples=a.samples, seed=0)
+        if plan["outcome"] == "found":
+            path_env.reset_to(s[:3], s[6:12], s[12:15])
+            rews, term = [], False
+            for act in plan["actions"]:
+                _o, r, term, _t, _c, _s, _cl = path_env.step(np.ascontiguousarray(act))
+                rews.append(r)
+                if term:
+                    break
+            out.update({"prm_actions": len(rews), "prm_reaches": bool(term), "q_prm": round(q(s, np.asarray(plan["actions"][0])), 2),
+                        "g_prm": round(float(sum(cfg.gamma**k * r for k, r in enumerate(rews))), 2)})
+        else:
+            out["prm"] = plan["outcome"]
+        print(json.dumps(out), flush=True)
+
+
+if __name__ == "__main__":
+    main()
