@@ -131,6 +131,35 @@ def assign(layers: list[nn.Linear], grads: list[tuple[torch.Tensor, torch.Tensor
         lin.bias.grad = db
 
 
+def adam_step(opt: torch.optim.Adam) -> None:
+    """``opt.step()`` for a fused, single-group Adam, without the wrapper's per-call Python
+    work: the kernel ``opt.step()`` runs (``torch._fused_adam_``, after the same step-count
+    increment) on the optimiser's own state tensors, so its ``state_dict`` is unchanged and
+    the result is bit-identical (tests/python/test_manual_sac.py). Falls back to
+    ``opt.step()`` for anything else (first step, before the state exists; several groups;
+    amsgrad, maximize, decoupled weight decay, a tensor lr)."""
+    groups = opt.param_groups
+    g = groups[0]
+    params = g["params"]
+    state = opt.state
+    if (
+        len(groups) != 1 or not g.get("fused") or g["amsgrad"] or g["maximize"] or g.get("differentiable")
+        or g.get("decoupled_weight_decay") or isinstance(g["lr"], torch.Tensor)
+        or not hasattr(torch, "_fused_adam_") or len(state) != len(params)
+    ):
+        opt.step()
+        return
+    sts = [state[p] for p in params]
+    steps = [st["step"] for st in sts]
+    torch._foreach_add_(steps, 1)
+    beta1, beta2 = g["betas"]
+    torch._fused_adam_(
+        params, [p.grad for p in params], [st["exp_avg"] for st in sts], [st["exp_avg_sq"] for st in sts], [], steps,
+        amsgrad=False, lr=g["lr"], beta1=beta1, beta2=beta2, weight_decay=g["weight_decay"], eps=g["eps"], maximize=False,
+        grad_scale=None, found_inf=None,
+    )
+
+
 class ManualSAC:
     """``Agent.update`` for SAC with explicit gradients; holds views of the agent's networks
     and steps the agent's own optimisers, so checkpoints and exports are unchanged."""
@@ -187,7 +216,7 @@ class ManualSAC:
             critic_loss = critic_loss + (err * err).mean()
             grads, _ = backward(layers, tape, (2.0 / n * err).unsqueeze(-1), relu_last=False)
             assign(layers, grads)
-        ag.critic_opt.step()
+        adam_step(ag.critic_opt)
         metrics = {"losses/critic": critic_loss.item()}
 
         # actor: lambda1 * sum J + lambda2 * BC (with demos) or mean J. The updated critics
@@ -241,7 +270,7 @@ class ManualSAC:
         dh = g_mu.mm(actor.mu.weight) + g_ls.mm(actor.log_std.weight)
         grads, _ = backward(self.actor_body, atape, dh, relu_last=True, rows=slice(n, None))
         assign(self.actor_body, grads)
-        ag.actor_opt.step()
+        adam_step(ag.actor_opt)
         metrics["losses/actor"] = actor_loss.item()
 
         # temperature: -mean(log_alpha (logp + H))

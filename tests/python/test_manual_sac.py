@@ -73,3 +73,25 @@ def test_auto_picks_manual_where_it_applies():
         TrainConfig(update_impl="jax").validate()
     # how gradients are computed is not part of a run's identity (a resume may switch)
     assert TrainConfig(update_impl="autograd").identity() == TrainConfig().identity()
+
+
+def test_adam_step_is_the_optimisers_own_step_bit_for_bit():
+    from trainer.manual_sac import adam_step
+
+    torch.manual_seed(1)
+    nets = [torch.nn.Sequential(torch.nn.Linear(5, 8), torch.nn.ReLU(), torch.nn.Linear(8, 2)) for _ in range(2)]
+    nets[1].load_state_dict(nets[0].state_dict())
+    opts = [torch.optim.Adam(n.parameters(), lr=3e-3, fused=True) for n in nets]
+    for step in range(6):
+        grads = [torch.randn_like(p) for p in nets[0].parameters()]
+        for net in nets:
+            for p, g in zip(net.parameters(), grads):
+                p.grad = g.clone()
+        opts[0].step()
+        adam_step(opts[1])  # the first call falls back to opt.step() (no state yet)
+    for p, q in zip(nets[0].parameters(), nets[1].parameters()):
+        assert torch.equal(p, q)
+    s0, s1 = opts[0].state_dict(), opts[1].state_dict()
+    for k in s0["state"]:
+        for name in ("step", "exp_avg", "exp_avg_sq"):
+            assert torch.equal(s0["state"][k][name], s1["state"][k][name])
