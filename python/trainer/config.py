@@ -168,10 +168,10 @@ class TrainConfig:
     """SILP+: collision-check roadmap edges along a joint-space interpolation."""
     prm_demos: int = 0
     """PRM demos (ours, not the paper's; off by default): each training episode that misses
-    its goal is also planned by the PRM baseline (``silp.prm_plan``, this many samples) from
-    its start configuration, and a path that reaches the goal when stepped through the
-    episode's env joins the demo buffer (trainer/demos.py ``plan_prm_demos``). It hands the
-    learner the detours its own episodes did not find. SILP only; 0 is off."""
+    its goal is also planned by the PRM baseline (``silp.prm_plan``, this many samples; from
+    where :attr:`prm_demos_from` says), and a path that reaches the goal when stepped
+    through the episode's env joins the demo buffer (trainer/demos.py ``PrmDemos``). It
+    hands the learner the detours its own episodes did not find. SILP only; 0 is off."""
     prm_demos_from: str = "start"
     """Where a PRM demo starts: ``start``, the episode's start configuration, ``final``, the
     last state the episode visited (where its policy stopped short of the goal), or

@@ -98,9 +98,8 @@ class PrmDemos:
     samples; ours, not the paper's). Episode ``i`` of a batch is planned by
     ``silp.prm_plan(joints, obstacle, goal, samples, seed=split_seed(seed + j, i))`` from its
     start state and/or its last visited state (``cfg.prm_demos_from``; j counts the plans of
-    the episode), and each
-    path is stepped through an env reset to the same episode (``Env.reset_to``), so every row
-    is a real transition with the env's reward. A path is kept only if it reaches the goal
+    the episode), and each path is stepped through an env reset to the same episode
+    (``Env.reset_to``), so every row is a real transition with the env's reward. A path is kept only if it reaches the goal
     without a collision or a clipped action; rows of every kept path come in episode order,
     as ``(obs, act, rew, next_obs, done, demo_return)`` like :func:`plan_silp_demos`.
     ``demo_return`` is :func:`path_returns` unless ``cfg.q_filter_return`` is "off" (-inf):

@@ -255,7 +255,12 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
         t = Trainer(TrainConfig(method="silp", prm_demos=n, hidden=(16,), out=tmp_path / str(n), progress=False))
         t.collect()  # the random phase: both runs see the same episodes
         sizes[n] = len(t.demos)
-    assert t.prm_demos is not None and sizes[100] - sizes[0] > 50
+    # the same first epoch replayed by hand: its PRM rows are exactly the difference
+    cfg = TrainConfig(method="silp", prm_demos=100, hidden=(16,), out=tmp_path / "replay", progress=False)
+    t = Trainer(cfg)
+    e = run_episodes(t.venv, silp.split_seed(cfg.seed, 0), t.behaviour_policy())
+    expected = len(PrmDemos(cfg)(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, 0))[0])
+    assert expected > 50 and sizes[100] - sizes[0] == expected
     for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}):
         with pytest.raises(ConfigError, match="prm_demos"):
             TrainConfig(**bad).validate()
