@@ -21,6 +21,7 @@ import torch
 from torch import nn
 
 from trainer.config import TrainConfig
+from trainer.manual_ddpg import ManualDDPG
 from trainer.manual_sac import ManualSAC
 from trainer.networks import Actor, Critic, GoalDelta, fold_goal_delta
 from trainer.normalizer import Normalizer
@@ -75,7 +76,7 @@ class Agent:
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
         self.target_entropy = float(cfg.target_entropy)
         self.norm = Normalizer(OBS, cfg.obs_norm, device)
-        self.manual = ManualSAC(self) if cfg.manual_update else None
+        self.manual = None if not cfg.manual_update else ManualSAC(self) if self.sac else ManualDDPG(self)
 
     # ---- acting -------------------------------------------------------------------------
     @torch.no_grad()
@@ -120,6 +121,8 @@ class Agent:
         if self.manual is not None:
             metrics = self.manual.update(b, n_demo)
             polyak(self.critics_target, self.critics, cfg.tau)
+            if self.actor_target is not None:
+                polyak(self.actor_target, self.actor, cfg.tau)
             return metrics
         alpha = self.log_alpha.exp().detach()
         y = self.td_target(b, alpha)

@@ -24,7 +24,7 @@ LEGACY = {
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
-    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start",
+    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -32,8 +32,9 @@ by default now, but runs from before it existed had no such input)."""
 
 
 def manual_supported(cfg: "TrainConfig") -> bool:
-    """Whether trainer/manual_sac.py implements ``cfg``'s update: SAC with plain MLP critics."""
-    return cfg.algo == "sac" and not (cfg.critic_layer_norm or cfg.critic_model_features or cfg.critic_reward_model)
+    """Whether a hand-written update implements ``cfg``'s: SAC (trainer/manual_sac.py) or
+    DDPG (trainer/manual_ddpg.py) with plain MLP critics."""
+    return not (cfg.critic_layer_norm or cfg.critic_model_features or cfg.critic_reward_model)
 
 
 class ConfigError(ValueError):
@@ -139,8 +140,8 @@ class TrainConfig:
     states it comes to rest in enter the replay buffer and the actor and critics train
     there (ours). 0 (default, the paper): every episode explores."""
     update_impl: str = "auto"
-    """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py, explicit
-    backward passes, SAC with plain critics), ``autograd``, or ``auto`` (manual where it
+    """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py and
+    manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
     applies). The same losses and gradients up to float rounding, so not part of a run's
     identity (like ``device``)."""
     matmul_precision: str = "fp32"
@@ -176,6 +177,11 @@ class TrainConfig:
     """Where a PRM demo starts: ``start``, the episode's start configuration, ``final``, the
     last state the episode visited (where its policy stopped short of the goal), or
     ``both`` (two demos per missed episode)."""
+    prm_demos_filter: bool = True
+    """Q-filter the PRM rows like every other demo row (default). Off
+    (``--no-prm-demos-filter``): every PRM row is cloned, as if its known return beat every
+    critic estimate (``demo_return = +inf``); the rows were stepped in the env and their path
+    reaches the goal, so the filter only guards against the critic's own errors there (ours)."""
     silp_finish_radius: float = 0.15
     """Goal-completion demos (ours, not the paper's; on by default since session 4,
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
@@ -233,7 +239,7 @@ class TrainConfig:
 
     @property
     def manual_update(self) -> bool:
-        """Whether updates use trainer/manual_sac.py (:attr:`update_impl`)."""
+        """Whether updates use the hand-written gradients (:attr:`update_impl`)."""
         return self.update_impl == "manual" or (self.update_impl == "auto" and manual_supported(self))
 
     @property
@@ -261,7 +267,7 @@ class TrainConfig:
         if self.update_impl not in UPDATE_IMPLS:
             raise ConfigError(f"unknown update_impl {self.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
         if self.update_impl == "manual" and not manual_supported(self):
-            raise ConfigError("update_impl manual covers SAC with plain critics only (no critic_layer_norm, critic_model_features, critic_reward_model)")
+            raise ConfigError("update_impl manual covers plain critics only (no critic_layer_norm, critic_model_features, critic_reward_model)")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
@@ -275,6 +281,8 @@ class TrainConfig:
             raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.prm_demos}")
         if self.prm_demos_from not in PRM_STARTS:
             raise ConfigError(f"unknown prm_demos_from {self.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
+        if not self.prm_demos_filter and not self.prm_demos:
+            raise ConfigError("prm_demos_filter off (--no-prm-demos-filter) needs PRM demos: set --prm-demos N (samples)")
         if self.prm_demos and self.method != "silp":
             raise ConfigError(f"prm_demos fills the SILP demo buffer; it needs method silp, not {self.method!r}")
         if not (math.isfinite(self.silp_finish_radius) and self.silp_finish_radius >= 0):

@@ -104,7 +104,8 @@ class PrmDemos:
     as ``(obs, act, rew, next_obs, done, demo_return)`` like :func:`plan_silp_demos`.
     ``demo_return`` is :func:`path_returns` unless ``cfg.q_filter_return`` is "off" (-inf):
     like the goal-completion rows, these moves were checked (here: stepped in the env), so
-    the return of the rest of the path is a true lower bound on Q*(s, a) under "finish" too."""
+    the return of the rest of the path is a true lower bound on Q*(s, a) under "finish" too.
+    With ``cfg.prm_demos_filter`` off it is +inf: the Q-filter passes every PRM row."""
 
     def __init__(self, cfg: TrainConfig) -> None:
         self.cfg = cfg
@@ -132,6 +133,8 @@ class PrmDemos:
         if not rows:
             return (np.zeros((0, 15)), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 15)), np.zeros(0), np.zeros(0))
         obs, act, rew, next_obs, done = (np.concatenate([p[j] for p in rows]) for j in range(5))
+        if not self.cfg.prm_demos_filter:  # cloned wherever they are drawn (config doc)
+            return obs, act, rew, next_obs, done, np.full(len(rew), np.inf)
         g = np.full(len(rew), -np.inf)
         if self.cfg.q_filter_return != "off":  # stepped in the env: every row's return is known
             episode = np.concatenate([np.full(len(p[0]), k) for k, p in enumerate(rows)])

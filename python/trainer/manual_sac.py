@@ -45,7 +45,7 @@ def linears(seq: nn.Sequential) -> list[nn.Linear]:
     layers = [m for m in seq if isinstance(m, nn.Linear)]
     others = [m for m in seq if not isinstance(m, (nn.Linear, nn.ReLU))]
     if others:
-        raise TypeError(f"manual SAC update needs Linear/ReLU MLPs, found {type(others[0]).__name__}")
+        raise TypeError(f"manual update needs Linear/ReLU MLPs, found {type(others[0]).__name__}")
     return layers
 
 
@@ -165,7 +165,7 @@ class ManualSAC:
     and steps the agent's own optimisers, so checkpoints and exports are unchanged."""
 
     def __init__(self, agent: "Agent") -> None:
-        if not manual_supported(agent.cfg):
+        if not manual_supported(agent.cfg) or agent.cfg.algo != "sac":
             raise ValueError("manual SAC update: this configuration needs the autograd update")
         self.agent = agent
         self.actor_body = linears(agent.actor.body)

@@ -1,4 +1,4 @@
-"""trainer/manual_sac.py: the hand-written SAC gradients against autograd's."""
+"""trainer/manual_sac.py and manual_ddpg.py: the hand-written SAC and DDPG gradients against autograd's."""
 
 from __future__ import annotations
 
@@ -29,6 +29,8 @@ def trained(impl: str, bs: list, n_demo: int, **kw) -> tuple[Agent, list[dict]]:
 
 def params(agent: Agent) -> dict[str, torch.Tensor]:
     nets = {"actor": agent.actor, "critics": agent.critics, "critics_target": agent.critics_target}
+    if agent.actor_target is not None:
+        nets["actor_target"] = agent.actor_target
     out = {f"{k}.{n}": p.detach() for k, net in nets.items() for n, p in net.named_parameters()}
     out["log_alpha"] = agent.log_alpha.detach()
     return out
@@ -42,11 +44,16 @@ def params(agent: Agent) -> dict[str, torch.Tensor]:
         ({"hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
         ({"hidden": (32, 16), "goal_delta": False, "q_target_max": 1.0, "q_filter": False}, 16),
         ({"hidden": (32, 16), "n_step": 3}, 0),
+        ({"algo": "ddpg", "hidden": (32, 32)}, 0),
+        ({"algo": "ddpg", "hidden": (32, 32)}, 16),
+        ({"algo": "ddpg", "hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
+        ({"algo": "ddpg", "hidden": (32, 16), "goal_delta": False, "q_target_max": 1.0, "q_filter": False}, 16),
+        ({"algo": "ddpg", "hidden": (32, 16), "n_step": 3}, 0),
     ],
 )
 def test_manual_update_matches_autograd(kw, n_demo):
     """Eight updates from the same initialisation, batches and random stream: every
-    parameter, the temperature and every logged loss agree to float rounding."""
+    parameter (targets too), the temperature and every logged loss agree to float rounding."""
     bs = batches(8)
     auto, m_auto = trained("autograd", bs, n_demo, **kw)
     man, m_man = trained("manual", bs, n_demo, **kw)
@@ -64,7 +71,7 @@ def test_manual_update_matches_autograd(kw, n_demo):
 
 
 def test_auto_picks_manual_where_it_applies():
-    assert TrainConfig().manual_update and not TrainConfig(algo="ddpg").manual_update
+    assert TrainConfig().manual_update and TrainConfig(algo="ddpg").manual_update
     assert not TrainConfig(critic_layer_norm=True).manual_update
     assert not TrainConfig(update_impl="autograd").manual_update
     with pytest.raises(ConfigError, match="plain critics"):

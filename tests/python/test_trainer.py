@@ -137,7 +137,7 @@ def test_demo_returns_and_the_return_bound_q_filter(tmp_path):
     # The filter: a known return above every Q passes the row; unknown (-inf) leaves the critic's call.
     t, rng = runs["all"], np.random.default_rng(0)
     b = t.demos.sample(rng, 64)
-    for g_row in (1e6, -np.inf):
+    for g_row in (1e6, np.inf, -np.inf):  # +inf: a PRM row under --no-prm-demos-filter
         b = b._replace(demo_return=np.full(64, g_row, np.float32))
         rate = t.agent.update(b, n_demo=64)["charts/q_filter_rate"]
         assert rate == 1.0 if g_row > 0 else rate < 1.0
@@ -247,6 +247,10 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     at = lambda states: [(np.abs(states - o).max(axis=1) == 0).any() for o in firsts]  # noqa: E731
     assert any(at(e.visited[0])) and any(at(ends)) and all(np.logical_or(at(e.visited[0]), at(ends)))
     assert np.isfinite(g_b).all() and (g_b[done_b > 0] == 1.0).all()  # known returns under "finish"
+    unfiltered = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="both", prm_demos_filter=False))
+    obs_u, *_, g_u = unfiltered(e, seed=3)
+    np.testing.assert_array_equal(obs_u, obs_b)  # the same paths; every row passes the Q-filter
+    assert np.isposinf(g_u).all()
     e.success[:] = True
     assert len(prm(e, seed=3)[0]) == 0  # nothing to plan when every episode reached its goal
 
@@ -261,7 +265,7 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     e = run_episodes(t.venv, silp.split_seed(cfg.seed, 0), t.behaviour_policy())
     expected = len(PrmDemos(cfg)(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, 0))[0])
     assert expected > 50 and sizes[100] - sizes[0] == expected
-    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}):
+    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}, {"prm_demos_filter": False}):
         with pytest.raises(ConfigError, match="prm_demos"):
             TrainConfig(**bad).validate()
 
