@@ -72,6 +72,17 @@ def action_grid(n: int) -> np.ndarray:
     return np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, n)] * 3, indexing="ij"), -1).reshape(-1, 3)
 
 
+def replay_to_final(agent, env: silp.Env, seed: int) -> np.ndarray:
+    """The state where ``agent``'s deterministic policy (``Agent.act``, explore off) ends
+    the episode ``env.reset(seed)`` starts: the goal, a stall, or where the step limit hits."""
+    obs = env.reset(seed)
+    for _ in range(env.max_steps):
+        obs, _r, term, trunc, *_ = env.step(agent.act(obs[None], False, np.random.default_rng(0))[0])
+        if term or trunc:
+            break
+    return obs
+
+
 def reaching_actions(env: silp.Env, obs: np.ndarray, grid: np.ndarray) -> np.ndarray:
     """Which actions of ``grid`` take the arm from ``obs`` into the goal ball without a
     collision (the env's own checks: next state against the box, the table and the

@@ -20,12 +20,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 import torch
 
 import silp
 from trainer.checkpoint import load_agent
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from failure_modes import replay_to_final  # noqa: E402
 
 
 def main() -> None:
@@ -51,12 +56,7 @@ def main() -> None:
         d = json.loads(line)
         if d.get("kind") != "far_stall":
             continue
-        obs = env.reset(silp.split_seed(a.seed, d["draw"]))
-        for _ in range(cfg.max_steps):
-            obs, _r, term, trunc, *_ = env.step(agent.act(obs[None], False, np.random.default_rng(0))[0])
-            if term or trunc:
-                break
-        s = obs.copy()
+        s = replay_to_final(agent, env, silp.split_seed(a.seed, d["draw"])).copy()
         a_pi = agent.act(s[None], False, np.random.default_rng(0))[0]
         out = {"draw": d["draw"], "dist": round(float(np.linalg.norm(s[3:6] - s[12:15])), 3), "a_pi_max": round(float(np.abs(a_pi).max()), 4),
                "q_pi": round(q(s, a_pi), 2), "g_stay": round(-float(np.linalg.norm(s[3:6] - s[12:15])) / (1 - cfg.gamma), 2)}

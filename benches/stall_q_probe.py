@@ -27,7 +27,7 @@ from trainer.checkpoint import load_agent
 from trainer.model_features import ACTION_SCALE
 
 sys.path.insert(0, str(Path(__file__).parent))
-from failure_modes import action_grid, reaching_actions  # noqa: E402
+from failure_modes import action_grid, reaching_actions, replay_to_final  # noqa: E402
 
 
 def main() -> None:
@@ -45,13 +45,7 @@ def main() -> None:
         d = json.loads(line)
         if d.get("kind") != "near_stall":
             continue
-        obs = env.reset(silp.split_seed(cfg.eval_seed, d["draw"]))
-        for _ in range(env.max_steps):
-            with torch.no_grad():
-                act = agent.actor(torch.as_tensor(obs[None], dtype=torch.float32))[0].numpy().astype(np.float64)
-            obs, _r, term, trunc, _c, _s, _clip = env.step(act)
-            if term or trunc:
-                break
+        obs = replay_to_final(agent, env, silp.split_seed(cfg.eval_seed, d["draw"]))
         reach = reaching_actions(env, obs, grid)
         o = torch.as_tensor(np.repeat(obs[None], len(grid), 0), dtype=torch.float32)
         with torch.no_grad():
