@@ -24,7 +24,7 @@ LEGACY = {
     "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
-    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True,
+    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -177,6 +177,11 @@ class TrainConfig:
     """Where a PRM demo starts: ``start``, the episode's start configuration, ``final``, the
     last state the episode visited (where its policy stopped short of the goal), or
     ``both`` (two demos per missed episode)."""
+    prm_demos_seed: int | None = None
+    """Roadmap seed of every PRM demo plan: None (default), a fresh roadmap per plan (seeded
+    by epoch, episode and start); an int, the same sampled configurations for every plan, so
+    that nearby states of similar episodes are sent the same way round the box and the
+    demos do not average two detours into a stall (ours)."""
     prm_demos_filter: bool = True
     """Q-filter the PRM rows like every other demo row (default). Off
     (``--no-prm-demos-filter``): every PRM row is cloned, as if its known return beat every
@@ -281,6 +286,10 @@ class TrainConfig:
             raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.prm_demos}")
         if self.prm_demos_from not in PRM_STARTS:
             raise ConfigError(f"unknown prm_demos_from {self.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
+        if self.prm_demos_seed is not None and not self.prm_demos:
+            raise ConfigError("prm_demos_seed (--prm-demos-seed) needs PRM demos: set --prm-demos N (samples)")
+        if self.prm_demos_seed is not None and self.prm_demos_seed < 0:
+            raise ConfigError(f"prm_demos_seed must be >= 0 (a roadmap seed), got {self.prm_demos_seed}")
         if not self.prm_demos_filter and not self.prm_demos:
             raise ConfigError("prm_demos_filter off (--no-prm-demos-filter) needs PRM demos: set --prm-demos N (samples)")
         if self.prm_demos and self.method != "silp":

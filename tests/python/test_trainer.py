@@ -251,6 +251,10 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     obs_u, *_, g_u = unfiltered(e, seed=3)
     np.testing.assert_array_equal(obs_u, obs_b)  # the same paths; every row passes the Q-filter
     assert np.isposinf(g_u).all()
+    # one roadmap for every plan: the same episodes planned twice under different plan seeds give the same rows
+    fixed = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="both", prm_demos_seed=7))
+    np.testing.assert_array_equal(fixed(e, seed=3)[1], fixed(e, seed=11)[1])
+    assert not np.array_equal(both(e, seed=3)[1], both(e, seed=11)[1])  # by default each plan has its own roadmap
     e.success[:] = True
     assert len(prm(e, seed=3)[0]) == 0  # nothing to plan when every episode reached its goal
 
@@ -265,7 +269,8 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     e = run_episodes(t.venv, silp.split_seed(cfg.seed, 0), t.behaviour_policy())
     expected = len(PrmDemos(cfg)(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, 0))[0])
     assert expected > 50 and sizes[100] - sizes[0] == expected
-    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}, {"prm_demos_filter": False}):
+    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}, {"prm_demos_filter": False},
+                {"prm_demos_seed": 1}, {"prm_demos": 100, "method": "silp", "prm_demos_seed": -1}):
         with pytest.raises(ConfigError, match="prm_demos"):
             TrainConfig(**bad).validate()
 
