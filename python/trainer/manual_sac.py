@@ -160,6 +160,34 @@ def adam_step(opt: torch.optim.Adam) -> None:
     )
 
 
+def scalar_adam_step(opt: torch.optim.Adam) -> None:
+    """``opt.step()`` for a plain (single-tensor, not fused, not foreach) Adam over one
+    parameter, e.g. SAC's log-temperature: the same arithmetic as torch's
+    ``_single_tensor_adam`` in the same order, on the optimiser's own state, without the
+    ~0.2 ms of Python around it. Bit-identical (tests/python/test_manual_sac.py); falls back
+    to ``opt.step()`` for the first step and any other configuration."""
+    groups = opt.param_groups
+    g = groups[0]
+    if (
+        len(groups) != 1 or len(g["params"]) != 1 or g.get("fused") or g.get("foreach") or g["amsgrad"] or g["maximize"]
+        or g.get("differentiable") or g.get("capturable") or g.get("decoupled_weight_decay") or g["weight_decay"] != 0
+        or isinstance(g["lr"], torch.Tensor) or g["params"][0] not in opt.state
+    ):
+        opt.step()
+        return
+    p = g["params"][0]
+    st = opt.state[p]
+    beta1, beta2 = g["betas"]
+    st["step"] += 1
+    step = st["step"].item()
+    st["exp_avg"].lerp_(p.grad, 1 - beta1)
+    st["exp_avg_sq"].mul_(beta2).addcmul_(p.grad, p.grad, value=1 - beta2)
+    step_size = g["lr"] / (1 - beta1**step)
+    denom = (st["exp_avg_sq"].sqrt() / (1 - beta2**step) ** 0.5).add_(g["eps"])
+    with torch.no_grad():
+        p.addcdiv_(st["exp_avg"], denom, value=-step_size)
+
+
 class ManualSAC:
     """``Agent.update`` for SAC with explicit gradients; holds views of the agent's networks
     and steps the agent's own optimisers, so checkpoints and exports are unchanged."""
@@ -277,6 +305,6 @@ class ManualSAC:
         c = logp + ag.target_entropy
         metrics["losses/alpha"] = -(ag.log_alpha * c).mean().item()
         ag.log_alpha.grad = -c.mean().reshape(1)
-        ag.alpha_opt.step()
+        scalar_adam_step(ag.alpha_opt)
         metrics["charts/alpha"] = alpha.item()
         return metrics

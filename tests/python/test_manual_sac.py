@@ -102,3 +102,21 @@ def test_adam_step_is_the_optimisers_own_step_bit_for_bit():
     for k in s0["state"]:
         for name in ("step", "exp_avg", "exp_avg_sq"):
             assert torch.equal(s0["state"][k][name], s1["state"][k][name])
+
+
+def test_scalar_adam_step_is_the_optimisers_own_step_bit_for_bit():
+    """SAC's temperature optimiser (plain Adam over one scalar): the same bits as ``step()``."""
+    from trainer.manual_sac import scalar_adam_step
+
+    xs = [torch.zeros(1, requires_grad=True) for _ in range(2)]
+    opts = [torch.optim.Adam([x], lr=1e-3) for x in xs]
+    gen = torch.Generator().manual_seed(2)
+    for _ in range(50):
+        g = torch.randn(1, generator=gen) * 3
+        for x in xs:
+            x.grad = g.clone()
+        opts[0].step()
+        scalar_adam_step(opts[1])  # the first call falls back to opt.step() (no state yet)
+    assert xs[0].item() != 0.0 and torch.equal(xs[0], xs[1])
+    s0, s1 = opts[0].state_dict()["state"][0], opts[1].state_dict()["state"][0]
+    assert all(torch.equal(s0[k], s1[k]) for k in ("step", "exp_avg", "exp_avg_sq"))
