@@ -153,10 +153,12 @@ class Trainer:
         return float(e.success.mean())
 
     def update(self) -> dict[str, float]:
+        """The epoch's ``updates_per_epoch`` gradient steps; returns each logged loss and
+        chart as its mean over them."""
         cfg = self.cfg
-        metrics: dict[str, float] = {}
+        sums: dict[str, float] = {}
         if len(self.buffer) == 0:
-            return metrics
+            return sums
         use_demos = self.demos is not None and len(self.demos) > 0 and cfg.method == "silp"
         n_pi = cfg.batch_size - cfg.demo_batch if use_demos else cfg.batch_size
         for _ in range(cfg.updates_per_epoch):
@@ -177,15 +179,17 @@ class Trainer:
                     f"{', '.join(bad)} not finite at update {self.updates} (epoch {self.epoch}); "
                     f"last good checkpoint: {self.last_good or 'none written yet'}"
                 )
-        return metrics
+            for k, v in metrics.items():
+                sums[k] = sums.get(k, 0.0) + v
+        return {k: v / cfg.updates_per_epoch for k, v in sums.items()}
 
     def bc_epoch(self) -> dict[str, float]:
         assert self.demos is not None
-        metrics: dict[str, float] = {}
+        total = 0.0
         for _ in range(self.cfg.updates_per_epoch):
-            metrics = self.agent.bc_update(self.demos.sample(self.rng, self.cfg.batch_size))
+            total += self.agent.bc_update(self.demos.sample(self.rng, self.cfg.batch_size))["losses/bc"]
             self.updates += 1
-        return metrics
+        return {"losses/bc": total / self.cfg.updates_per_epoch}
 
     # ---- the run --------------------------------------------------------------------------
     def run(self) -> dict:

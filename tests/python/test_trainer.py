@@ -88,6 +88,19 @@ def test_bc_loss_zero_where_filter_zero():
     assert bc_loss(pi, a, torch.ones(3)).item() == pytest.approx(0.14 + 1.25 + 1.0)
 
 
+def test_logged_losses_are_means_over_the_epochs_updates(tmp_path):
+    """Trainer.update logs each loss and chart as the mean over its updates, not the last."""
+    t = Trainer(TrainConfig(method="silp", hidden=(16,), updates_per_epoch=5, out=tmp_path, progress=False, random_epochs=0))
+    t.collect()
+    seen, real = [], t.agent.update
+    t.agent.update = lambda b, n_demo=0: seen.append(real(b, n_demo)) or seen[-1]  # records what the real update returns
+    logged = t.update()
+    assert len(seen) == 5 and logged.keys() == seen[0].keys() and "charts/q_filter_rate" in logged
+    for k in logged:
+        assert logged[k] == pytest.approx(sum(m[k] for m in seen) / 5, rel=1e-12)
+    assert len({m["losses/critic"] for m in seen}) > 1  # the updates differ, so the mean is not the last
+
+
 def test_q_filter_off_clones_every_demo_row(tmp_path):
     rates = {}
     for qf in (True, False):
