@@ -164,7 +164,7 @@ def scalar_adam_step(opt: torch.optim.Adam) -> None:
     """``opt.step()`` for a plain (single-tensor, not fused, not foreach) Adam over one
     parameter, e.g. SAC's log-temperature: the same arithmetic as torch's
     ``_single_tensor_adam`` in the same order, on the optimiser's own state, without the
-    ~0.2 ms of Python around it. Bit-identical (tests/python/test_manual_sac.py); falls back
+    Python around it (about 25 us a step on this machine's CPU, scratch timing). Bit-identical (tests/python/test_manual_sac.py); falls back
     to ``opt.step()`` for the first step and any other configuration."""
     groups = opt.param_groups
     g = groups[0]
