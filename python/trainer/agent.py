@@ -14,6 +14,7 @@ usual mean of ``J_i``.
 from __future__ import annotations
 
 import copy
+import warnings
 from typing import NamedTuple
 
 import numpy as np
@@ -25,6 +26,7 @@ from trainer.manual_ddpg import ManualDDPG
 from trainer.manual_sac import ManualSAC
 from trainer.networks import Actor, Critic, GoalDelta, fold_goal_delta
 from trainer.normalizer import Normalizer
+from trainer.provenance import cpu_bf16_native
 from trainer.replay import ACT, OBS, Batch
 
 
@@ -60,6 +62,10 @@ class Agent:
         self.cfg, self.device = cfg, device
         self.sac = cfg.algo == "sac"
         bf16 = cfg.matmul_precision == "bf16"
+        if bf16 and device.type == "cpu" and not cpu_bf16_native():
+            warnings.warn(
+                "--matmul-precision bf16 on a CPU without native bfloat16 (no AVX512-BF16/AMX): torch emulates "
+                "the products, so an update runs many times slower than fp32 (the default)", RuntimeWarning, stacklevel=2)
         self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta, bf16=bf16).to(device)
         reward_model = (cfg.gamma, cfg.success_radius) if cfg.critic_reward_model else None
         self.critics = nn.ModuleList([

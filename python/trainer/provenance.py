@@ -39,13 +39,37 @@ def source_commit(root: Path = SOURCE_ROOT) -> str | None:
         return None
 
 
+def cpu_model() -> str | None:
+    """The CPU's marketing name (``model name`` of /proc/cpuinfo), or None where that file
+    is missing (not Linux)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None
+
+
+def cpu_bf16_native() -> bool:
+    """Whether torch's CPU kernels multiply bfloat16 in hardware here (AVX512-BF16 or
+    AMX; oneDNN's own check). Without it bf16 GEMMs are emulated: about 40x slower than fp32
+    for a 256x256x256 product on an AVX2 AMD EPYC (BENCHMARKS.md, session 12)."""
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
+
+
 def environment() -> dict:
-    """The versions and machine facts that can change a run's numbers."""
+    """The versions and machine facts that can change a run's numbers or its speed."""
     return {
         "python": platform.python_version(),
         "torch": torch.__version__,
         "numpy": np.__version__,
         "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "cpu_model": cpu_model(),
+        "cpu_bf16_native": cpu_bf16_native(),
         "machine": platform.machine(),
         "source_commit": source_commit(),
     }

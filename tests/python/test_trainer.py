@@ -28,9 +28,13 @@ TINY = [
 ]
 
 
+# Runtime warnings fail a run, except the machine's bf16-emulation one (pyproject.toml)
+WARNINGS = "error::RuntimeWarning,ignore:--matmul-precision bf16 on a CPU without native bfloat16:RuntimeWarning"
+
+
 def train(tmp_path: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
     cmd = [sys.executable, "-m", "trainer", *TINY, "--out", str(tmp_path), *args]
-    p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "error::RuntimeWarning"})
+    p = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": WARNINGS})
     if check:
         assert p.returncode == 0, p.stderr[-3000:]
     return p
@@ -589,6 +593,27 @@ def test_environment_record_flags_a_resume_under_another_build(tmp_path):
     # the repository's own commit, when run from a checkout
     commit = provenance.source_commit()
     assert commit is None or len(commit.split("+")[0]) == 40
+
+
+def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
+    import warnings
+
+    from trainer import agent as agent_mod
+    from trainer import provenance
+    from trainer.agent import Agent
+
+    env = provenance.environment()
+    assert env["cpu_bf16_native"] is bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    assert env["cpu_model"] is None or isinstance(env["cpu_model"], str) and env["cpu_model"]
+    cfg = TrainConfig(matmul_precision="bf16", hidden=(16, 16))
+    monkeypatch.setattr(agent_mod, "cpu_bf16_native", lambda: False)
+    with pytest.warns(RuntimeWarning, match="emulates"):
+        Agent(cfg, torch.device("cpu"))
+    monkeypatch.setattr(agent_mod, "cpu_bf16_native", lambda: True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Agent(cfg, torch.device("cpu"))
+        Agent(TrainConfig(hidden=(16, 16)), torch.device("cpu"))  # fp32 never warns
 
 
 def test_resume_rejects_other_config_and_corrupt_files(tmp_path):
