@@ -47,7 +47,8 @@ def main() -> None:
             continue
         obs = replay_to_final(agent, env, silp.split_seed(cfg.eval_seed, d["draw"]))
         reach = reaching_actions(env, obs, grid)
-        o = torch.as_tensor(np.repeat(obs[None], len(grid), 0), dtype=torch.float32)
+        # the networks' input: normalised states, as in Agent.update (identity with obs_norm off)
+        o = agent.norm(torch.as_tensor(np.repeat(obs[None], len(grid), 0), dtype=torch.float32))
         with torch.no_grad():
             q = agent.q_min(agent.critics, o, torch.as_tensor(grid, dtype=torch.float32)).numpy()
             q_pi = agent.q_min(agent.critics, o[:1], agent.actor(o[:1])).item()
