@@ -65,8 +65,12 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
     return groups
 
 
-PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl"}
-"""Config fields that may differ between the seeds of one table row."""
+PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl",
+           "matmul_precision"}
+"""Config fields that may differ between the seeds of one table row. ``matmul_precision``
+is among them because it is chosen for the CPU at hand (bf16 only pays with native
+bfloat16, docs/DESIGN.md) and learned alike in the paired runs of REPRODUCTION.md session 5;
+the tables still say which runs used which (``precisions``)."""
 
 
 def _differing_settings(cfgs: list[dict]) -> list[str]:
@@ -173,6 +177,7 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
                 row["wall_s_mean"], row["wall_s_std"] = _mean_std([x["wall_s"] for x in last])
                 row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
                 row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
+                row["precisions"] = _precisions([cfg for cfg, _ in runs])
                 hits = _reach_hits(runs, threshold)
                 row["reached"] = len(hits)
                 row["steps_to_reach_mean"] = float(np.mean([s for _, s in hits])) if hits else None
@@ -180,8 +185,17 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
     return out
 
 
+def _precisions(cfgs: list[dict]) -> str:
+    """How many runs multiplied their hidden layers in each precision, e.g. ``bf16:3 fp32:2``."""
+    counts: dict[str, int] = defaultdict(int)
+    for c in cfgs:
+        counts[c.get("matmul_precision", LEGACY.get("matmul_precision", "fp32"))] += 1
+    return " ".join(f"{k}:{n}" for k, n in sorted(counts.items()))
+
+
 CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
-               "env_steps_mean", "env_steps_std", "updates_mean", "reached", "steps_to_reach_mean", "paper_success", "paper_hours"]
+               "env_steps_mean", "env_steps_std", "updates_mean", "reached", "steps_to_reach_mean", "paper_success", "paper_hours",
+               "precisions"]
 
 
 def write_table1_csv(rows: list[dict], path: Path) -> None:
@@ -197,6 +211,14 @@ def _budget(groups) -> str:
     seen = sorted({(*(cfg.get(k) for k in keys), _eval_set(cfg)) for runs in groups.values() for cfg, _ in runs}, key=str)
     parts = [f"{e} epochs × {n} episodes, {u} updates/epoch, evaluation on the {v}" for e, n, u, v in seen]
     return ("Budget per run: " if len(parts) == 1 else "Budgets differ between runs: ") + "; ".join(parts)
+
+
+def _precision_note(groups) -> str:
+    mix = _precisions([cfg for runs in groups.values() for cfg, _ in runs]).split()
+    if len(mix) == 1:
+        return f"Hidden layers multiplied in {mix[0].split(':')[0]} in every run."
+    counts = ", ".join(f"{k} in {n}" for k, n in (m.split(":") for m in mix))
+    return f"Hidden layers multiplied in {counts} runs (`matmul_precision`; each row's mix is table1.csv's `precisions`)."
 
 
 def _paper(x: float | None) -> str:
@@ -232,7 +254,7 @@ def table1_markdown(rows: list[dict], groups) -> str:
         "Ours: final evaluation success rate, mean ± std (population) over n seeds; time: training wall time of a run "
         "(evaluation excluded), mean over seeds; env steps: accumulated environment steps of a run, mean over seeds "
         "(BC collects its demonstrations before training; they are not counted). "
-        "Paper: Table I of Luo et al., ICRA 2021 (hours on Gazebo). " + _budget(groups) + ".",
+        "Paper: Table I of Luo et al., ICRA 2021 (hours on Gazebo). " + _budget(groups) + ". " + _precision_note(groups),
     ]
     return "\n".join(lines)
 

@@ -243,8 +243,13 @@ def test_report_refuses_to_average_runs_of_different_settings(tmp_path):
     runs = tmp_path / "runs"
     final = {"eval/success_rate": 0.5, "wall_s": 60.0, "env_steps": 1000}
     _hand_made_run(runs, 2, "sac", "silp", 0, final, out="a")
-    _hand_made_run(runs, 2, "sac", "silp", 1, final, out="b", stay_fraction=0.0)
+    _hand_made_run(runs, 2, "sac", "silp", 1, final, out="b", stay_fraction=0.0, matmul_precision="bf16")
     assert cli("report", str(runs)).returncode == 0
+    # the precision may differ between seeds (a per-run speed setting); the tables say which ran which
+    with (runs / "table1.csv").open(newline="") as f:
+        row = next(r for r in csv.DictReader(f) if r["method"] == "SAC-SILP" and r["task"] == "2")
+    assert row["precisions"] == "bf16:1 fp32:1"
+    assert "Hidden layers multiplied in bf16 in 1, fp32 in 1 runs" in (runs / "table1.md").read_text()
     _hand_made_run(runs, 2, "sac", "silp", 2, final, stay_fraction=0.1, q_target_max=1.0)
     p = cli("report", str(runs))
     assert p.returncode == 2, p.stderr
