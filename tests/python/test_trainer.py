@@ -201,7 +201,10 @@ def test_greedy_episodes_act_deterministically(tmp_path, algo):
     obs = silp.VecEnv(task=2, num_envs=10, seed=4).reset()
     greedy = t.agent.act(obs, False, np.random.default_rng(0))
     a = t.behaviour_policy()(obs)
-    np.testing.assert_array_equal(a[-3:], greedy[-3:])
+    # bit for bit against the same 3-row forward; a GEMM's rows can round differently with
+    # the batch size (MKL on AVX2), so against the 10-row forward only to float rounding
+    np.testing.assert_array_equal(a[-3:], t.agent.act(obs[-3:], False, np.random.default_rng(0)))
+    np.testing.assert_allclose(a[-3:], greedy[-3:], rtol=0, atol=1e-6)
     assert (np.abs(a[:7] - greedy[:7]).max(axis=1) > 1e-3).all()
     t.collect()
     n = len(t.buffer)
