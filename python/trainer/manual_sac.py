@@ -37,6 +37,8 @@ if TYPE_CHECKING:
     from trainer.agent import Agent, TensorBatch
 
 BF16 = torch.bfloat16
+NARROW = 32
+"""Input widths below which :func:`backward` forms a weight gradient as a transposed product."""
 LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
 
 
@@ -108,7 +110,10 @@ def backward(
         low = isinstance(lin, BF16Linear)
         db_ = d.to(BF16) if low and d.dtype != BF16 else d
         if weights:
-            dw = db_.t().mm(inp)
+            # For a narrow input (the first layer's raw state) MKL's product with a
+            # transposed left operand is slow on AVX2 (90 vs 55 us at 256 x 256 x 21,
+            # BENCHMARKS.md session 12); the transposed product is the same sum.
+            dw = inp.t().mm(db_).t().contiguous() if inp.shape[-1] < NARROW else db_.t().mm(inp)
             db = db_.sum(0)
             grads.append((dw.float(), db.float()) if low else (dw, db))
         if k > 0:
@@ -118,7 +123,9 @@ def backward(
                 d = d.float()
             d = torch.ops.aten.threshold_backward(d, below, 0)
         elif input_cols is not None:
-            dx = db_.mm(tape.weights[k][:, input_cols])
+            # (W_cols^T d^T)^T: a product with only len(cols) output columns is slow in MKL
+            # (100 vs 23 us for the 3 action columns at 256 x 256)
+            dx = tape.weights[k][:, input_cols].t().contiguous().mm(db_.t()).t()
             if low:
                 dx = dx.float()
     grads.reverse()
