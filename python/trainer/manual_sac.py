@@ -112,7 +112,8 @@ def backward(
         if weights:
             # For a narrow input (the first layer's raw state) MKL's product with a
             # transposed left operand is slow on AVX2 (90 vs 55 us at 256 x 256 x 21,
-            # BENCHMARKS.md session 12); the transposed product is the same sum.
+            # BENCHMARKS.md session 12); the transposed product has the same terms (its float
+            # sums may run in another order).
             dw = inp.t().mm(db_).t().contiguous() if inp.shape[-1] < NARROW else db_.t().mm(inp)
             db = db_.sum(0)
             grads.append((dw.float(), db.float()) if low else (dw, db))

@@ -69,7 +69,7 @@ PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress",
            "matmul_precision"}
 """Config fields that may differ between the seeds of one table row. ``matmul_precision``
 is among them because it is chosen for the CPU at hand (bf16 only pays with native
-bfloat16, docs/DESIGN.md) and learned alike in the paired runs of REPRODUCTION.md session 5;
+bfloat16, docs/DESIGN.md) and learned alike in session 5's paired timing run (REPRODUCTION.md);
 the tables still say which runs used which (``precisions``)."""
 
 
