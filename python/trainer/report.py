@@ -185,12 +185,17 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
     return out
 
 
-def _precisions(cfgs: list[dict]) -> str:
-    """How many runs multiplied their hidden layers in each precision, e.g. ``bf16:3 fp32:2``."""
+def _precision_counts(cfgs: list[dict]) -> dict[str, int]:
+    """How many runs multiplied their hidden layers in each precision, sorted by name."""
     counts: dict[str, int] = defaultdict(int)
     for c in cfgs:
         counts[c.get("matmul_precision", LEGACY.get("matmul_precision", "fp32"))] += 1
-    return " ".join(f"{k}:{n}" for k, n in sorted(counts.items()))
+    return dict(sorted(counts.items()))
+
+
+def _precisions(cfgs: list[dict]) -> str:
+    """The precision mix of ``cfgs`` as one CSV cell, e.g. ``bf16:3 fp32:2``."""
+    return " ".join(f"{k}:{n}" for k, n in _precision_counts(cfgs).items())
 
 
 CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
@@ -214,10 +219,10 @@ def _budget(groups) -> str:
 
 
 def _precision_note(groups) -> str:
-    mix = _precisions([cfg for runs in groups.values() for cfg, _ in runs]).split()
+    mix = _precision_counts([cfg for runs in groups.values() for cfg, _ in runs])
     if len(mix) == 1:
-        return f"Hidden layers multiplied in {mix[0].split(':')[0]} in every run."
-    counts = ", ".join(f"{k} in {n}" for k, n in (m.split(":") for m in mix))
+        return f"Hidden layers multiplied in {next(iter(mix))} in every run."
+    counts = ", ".join(f"{k} in {n}" for k, n in mix.items())
     return f"Hidden layers multiplied in {counts} runs (`matmul_precision`; each row's mix is table1.csv's `precisions`)."
 
 
