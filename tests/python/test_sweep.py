@@ -213,6 +213,7 @@ def test_report_table1_from_known_metrics(tmp_path):
     assert "| SAC-SILP | — | 98.6 | — | 7.38 | — | 60.0 ± 10.0 (n=2) | 97.6 | 2.0 | 8.43 | 2,000 |" in md
     assert "| DDPG-HER | 25.0 ± 0.0 (n=1) | 88.6 | 0.5 | 13.0 | 500 | — | 79.4 | — | 14.95 | — |" in md
     assert lines["BC"].startswith("| BC | — | 87.5 | — | — | — | 12.5 ± 0.0 (n=1) | 72.5 |")
+    assert "Hidden layers multiplied in fp32 in every run." in md
     assert list(lines)[1:8] == ["DDPG-baseline", "DDPG-HER", "DDPG-SILP", "SAC-baseline", "SAC-HER", "SAC-SILP", "BC"]
     assert "Budget per run: 40 epochs × 10 episodes, 64 updates/epoch, evaluation on the first 100 draws" in md
     with (rep / "table1.csv").open(newline="") as f:
