@@ -178,6 +178,7 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
                 row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
                 row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
                 row["precisions"] = _precisions([cfg for cfg, _ in runs])
+                row["finals"] = _finals(runs)
                 hits = _reach_hits(runs, threshold)
                 row["reached"] = len(hits)
                 row["steps_to_reach_mean"] = float(np.mean([s for _, s in hits])) if hits else None
@@ -198,9 +199,15 @@ def _precisions(cfgs: list[dict]) -> str:
     return " ".join(f"{k}:{n}" for k, n in _precision_counts(cfgs).items())
 
 
+def _finals(runs) -> str:
+    """Each seed's final success rate (%) as one CSV cell, by seed, e.g. ``0:96 1:95 2:98``."""
+    last = sorted((cfg["seed"], 100 * rows[-1]["eval/success_rate"]) for cfg, rows in runs)
+    return " ".join(f"{seed}:{round(pct, 1):g}" for seed, pct in last)
+
+
 CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
                "env_steps_mean", "env_steps_std", "updates_mean", "reached", "steps_to_reach_mean", "paper_success", "paper_hours",
-               "precisions"]
+               "precisions", "finals"]
 
 
 def write_table1_csv(rows: list[dict], path: Path) -> None:

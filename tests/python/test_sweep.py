@@ -224,6 +224,8 @@ def test_report_table1_from_known_metrics(tmp_path):
     assert table[("SAC-baseline", 1)]["seeds"] == "0" and table[("SAC-baseline", 1)]["paper_success"] == "97.6"
     # --reach 0.6: only SILP seed 1 gets there, at its epoch-40 evaluation (3000 steps)
     assert (silp["reached"], float(silp["steps_to_reach_mean"])) == ("1", 3000.0)
+    # each seed's final success, by seed; empty where a cell has no run
+    assert (silp["finals"], table[("BC", 2)]["finals"], table[("SAC-baseline", 1)]["finals"]) == ("0:50 1:70", "0:12.5", "")
     assert table[("DDPG-HER", 1)]["reached"] == "0" and table[("DDPG-HER", 1)]["steps_to_reach_mean"] == ""
     detail = (rep / "table.md").read_text()
     # final, mean of the last 5 (both rows of each seed), best, steps to 60 %
