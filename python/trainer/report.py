@@ -171,14 +171,15 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
             runs = by_label.get((label, task), [])
             if runs:
                 last = [r[-1] for _, r in runs]
+                success = [100 * x["eval/success_rate"] for x in last]
                 row["seeds"] = len(runs)
                 row["epochs"] = int(min(x["epoch"] for x in last))
-                row["success_mean"], row["success_std"] = _mean_std([100 * x["eval/success_rate"] for x in last])
+                row["success_mean"], row["success_std"] = _mean_std(success)
                 row["wall_s_mean"], row["wall_s_std"] = _mean_std([x["wall_s"] for x in last])
                 row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
                 row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
                 row["precisions"] = _precisions([cfg for cfg, _ in runs])
-                row["finals"] = _finals(runs)
+                row["finals"] = _finals([cfg["seed"] for cfg, _ in runs], success)
                 hits = _reach_hits(runs, threshold)
                 row["reached"] = len(hits)
                 row["steps_to_reach_mean"] = float(np.mean([s for _, s in hits])) if hits else None
@@ -199,10 +200,9 @@ def _precisions(cfgs: list[dict]) -> str:
     return " ".join(f"{k}:{n}" for k, n in _precision_counts(cfgs).items())
 
 
-def _finals(runs) -> str:
+def _finals(seeds: list[int], success: list[float]) -> str:
     """Each seed's final success rate (%) as one CSV cell, by seed, e.g. ``0:96 1:95 2:98``."""
-    last = sorted((cfg["seed"], 100 * rows[-1]["eval/success_rate"]) for cfg, rows in runs)
-    return " ".join(f"{seed}:{round(pct, 1):g}" for seed, pct in last)
+    return " ".join(f"{seed}:{round(pct, 1):g}" for seed, pct in sorted(zip(seeds, success)))
 
 
 CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
