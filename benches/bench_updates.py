@@ -6,11 +6,12 @@ Compare with Stable-Baselines3 on the same machine and core:
     python shared/anchors/bench_sb3.py ddpg 1 --arch 400,300 --warm 1200 --window 2000
 
 Usage: python benches/bench_updates.py [--n 600] [--reps 3] [--precisions fp32,bf16] [--only sac-256] [--compile]
-       [--impls auto,autograd]
+       [--impls auto,autograd] [--gemms torch,openblas]
 Prints one JSON line per (algo, hidden, method, matmul precision, update_impl). ``--compile``
 runs every network through ``torch.compile`` (inductor; forward and backward graphs) first.
 ``--impls``: TrainConfig.update_impl values (auto: the manual SAC update, trainer/manual_sac.py,
-where it applies; autograd: the autograd one).
+where it applies; autograd: the autograd one). ``--gemms``: TrainConfig.gemm values for the
+manual updates (trainer/gemm.py: torch's MKL or numpy's OpenBLAS).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import torch
 
 from trainer.agent import Agent
 from trainer.config import TrainConfig
+from trainer.gemm import resolve
 from trainer.replay import Batch, ReplayBuffer
 
 
@@ -33,11 +35,11 @@ def filled(n: int, rng: np.random.Generator) -> ReplayBuffer:
     return b
 
 
-def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, precision: str, compile: bool = False, impl: str = "auto") -> dict:
+def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, precision: str, compile: bool = False, impl: str = "auto", gemm: str = "auto") -> dict:
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    cfg = TrainConfig(algo=algo, hidden=hidden, method=method, matmul_precision=precision, update_impl=impl)
+    cfg = TrainConfig(algo=algo, hidden=hidden, method=method, matmul_precision=precision, update_impl=impl, gemm=gemm)
     agent = Agent(cfg, torch.device("cpu"))
     if compile:
         for net in [agent.actor, *agent.critics, *agent.critics_target, *([agent.actor_target] if agent.actor_target else [])]:
@@ -61,7 +63,8 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, prec
         rates.append(n / (time.perf_counter() - t0))
         cpu.append(n / (time.process_time() - c0))
     return {
-        "algo": algo, "hidden": list(hidden), "method": method, "precision": precision, "compiled": compile, "update_impl": "manual" if cfg.manual_update else "autograd", "updates_per_s": float(np.median(rates)),
+        "algo": algo, "hidden": list(hidden), "method": method, "precision": precision, "compiled": compile, "update_impl": "manual" if cfg.manual_update else "autograd",
+        "gemm": resolve(gemm) if cfg.manual_update else "torch", "updates_per_s": float(np.median(rates)),
         "updates_per_cpu_s": float(np.median(cpu)), "reps": rates,
     }
 
@@ -73,6 +76,7 @@ def main() -> None:
     p.add_argument("--precisions", default="fp32", help="comma list of fp32, bf16 (TrainConfig.matmul_precision)")
     p.add_argument("--compile", action="store_true", help="torch.compile every network first")
     p.add_argument("--impls", default="auto", help="comma list of TrainConfig.update_impl values: auto, manual, autograd")
+    p.add_argument("--gemms", default="auto", help="comma list of TrainConfig.gemm values: auto, torch, openblas (manual updates only)")
     p.add_argument("--only", default="", help="comma list of algo-net keys, e.g. sac-256,sac-paper (default: all)")
     a = p.parse_args()
     nets = {"sac-256": ("sac", (256, 256)), "ddpg-400": ("ddpg", (400, 300)), "sac-paper": ("sac", (512, 256, 64)), "ddpg-paper": ("ddpg", (512, 256, 64))}
@@ -85,7 +89,8 @@ def main() -> None:
         for method in ("baseline", "silp"):
             for precision in a.precisions.split(","):
                 for impl in a.impls.split(","):
-                    print(json.dumps(run(algo, hidden, method, a.n, a.reps, precision, a.compile, impl)), flush=True)
+                    for gemm in a.gemms.split(",") if impl != "autograd" else ["auto"]:
+                        print(json.dumps(run(algo, hidden, method, a.n, a.reps, precision, a.compile, impl, gemm)), flush=True)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
 WORKSPACE_EXITS = ("collision", "stay")
 UPDATE_IMPLS = ("auto", "manual", "autograd")
+GEMM_BACKENDS = ("auto", "torch", "openblas")
 PRM_STARTS = ("start", "final", "both")
 
 
@@ -144,6 +145,13 @@ class TrainConfig:
     manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
     applies). The same losses and gradients up to float rounding, so not part of a run's
     identity (like ``device``)."""
+    gemm: str = "auto"
+    """Whose BLAS multiplies the hand-written updates' float32 products (trainer/gemm.py):
+    ``torch`` (MKL in torch's x86 wheels), ``openblas`` (numpy's), or ``auto`` (openblas
+    on AMD CPUs when numpy carries OpenBLAS: on the AVX2 EPYC its hidden-layer products are
+    1.18-1.22x faster, a whole update on the paper's networks 1.05x, BENCHMARKS.md
+    "Session 16"). Float rounding differs between them, so like ``update_impl`` it is not
+    part of a run's identity; one backend on one machine is deterministic."""
     matmul_precision: str = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
@@ -273,6 +281,8 @@ class TrainConfig:
             raise ConfigError(f"unknown update_impl {self.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
         if self.update_impl == "manual" and not manual_supported(self):
             raise ConfigError("update_impl manual covers plain critics only (no critic_layer_norm, critic_model_features, critic_reward_model)")
+        if self.gemm not in GEMM_BACKENDS:
+            raise ConfigError(f"unknown gemm {self.gemm!r}; valid: {', '.join(GEMM_BACKENDS)}")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
@@ -334,7 +344,7 @@ class TrainConfig:
 
     def identity(self) -> dict:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
-        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every", "update_impl"}
+        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every", "update_impl", "gemm"}
         d = json.loads(self.to_json())
         return {k: v for k, v in d.items() if k not in skip}
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from trainer.config import manual_supported
+from trainer.gemm import Gemm
 from trainer.manual_sac import Tape, adam_step, assign, backward, forward, linears
 
 if TYPE_CHECKING:
@@ -38,10 +39,10 @@ class ManualDDPG:
         self.critic = linears(agent.critics[0].q)
         self.target = linears(agent.critics_target[0].q)
         self.pre = agent.actor.pre  # the critics' pre is the same map (GoalDelta or identity)
+        self.gemm = Gemm(agent.cfg.gemm, agent.cfg.threads)
 
-    @staticmethod
-    def q(layers: list, x: torch.Tensor, act: torch.Tensor, tape: Tape | None = None) -> torch.Tensor:
-        return forward(layers, torch.cat([x, act], -1), relu_last=False, tape=tape).squeeze(-1)
+    def q(self, layers: list, x: torch.Tensor, act: torch.Tensor, tape: Tape | None = None) -> torch.Tensor:
+        return forward(layers, torch.cat([x, act], -1), relu_last=False, tape=tape, gemm=self.gemm).squeeze(-1)
 
     @torch.no_grad()
     def update(self, b: "TensorBatch", n_demo: int) -> dict[str, float]:
@@ -52,7 +53,8 @@ class ManualDDPG:
         x, x2 = self.pre(b.obs), self.pre(b.next_obs)
 
         # TD target (Agent.td_target)
-        a2 = torch.tanh(actor_t.mu(forward(self.target_body, x2, relu_last=True)))
+        g = self.gemm
+        a2 = torch.tanh(g.linear(forward(self.target_body, x2, relu_last=True, gemm=g), actor_t.mu.weight, actor_t.mu.bias))
         y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * self.q(self.target, x2, a2)
         if cfg.q_target_max is not None:
             y = y.clamp(max=cfg.q_target_max)
@@ -60,15 +62,15 @@ class ManualDDPG:
         # critic: mean((Q - y)^2)
         tape = Tape()
         err = self.q(self.critic, x, b.act, tape) - y
-        grads, _ = backward(self.critic, tape, (2.0 / n * err).unsqueeze(-1), relu_last=False)
+        grads, _ = backward(self.critic, tape, (2.0 / n * err).unsqueeze(-1), relu_last=False, gemm=g)
         assign(self.critic, grads)
         adam_step(ag.critic_opt)
         metrics = {"losses/critic": (err * err).mean().item()}
 
         # actor: the updated critic at (s, pi(s)), and at (s_d, a_d) for the Q-filter
         atape = Tape()
-        h = forward(self.actor_body, x, relu_last=True, tape=atape)
-        a = torch.tanh(actor.mu(h))
+        h = forward(self.actor_body, x, relu_last=True, tape=atape, gemm=g)
+        a = torch.tanh(g.linear(h, actor.mu.weight, actor.mu.bias))
         ctape = Tape()
         if n_demo > 0:
             obs_d, act_d, pi_d = x[-n_demo:], b.act[-n_demo:], a[-n_demo:]
@@ -93,13 +95,13 @@ class ManualDDPG:
         na = b.act.shape[-1]
         cols = slice(x.shape[-1], x.shape[-1] + na)
         d = torch.full((n, 1), -w, device=x.device, dtype=q.dtype)
-        _, da = backward(self.critic, ctape, d, relu_last=False, weights=False, input_cols=cols, rows=n)
+        _, da = backward(self.critic, ctape, d, relu_last=False, weights=False, input_cols=cols, rows=n, gemm=g)
         assert da is not None
         g_mu = da * (1.0 - a * a)
         if g_mu_bc is not None:
             g_mu[-n_demo:] += g_mu_bc
-        actor.mu.weight.grad, actor.mu.bias.grad = g_mu.t().mm(h), g_mu.sum(0)
-        grads, _ = backward(self.actor_body, atape, g_mu.mm(actor.mu.weight), relu_last=True)
+        actor.mu.weight.grad, actor.mu.bias.grad = g.mm(g_mu.t(), h), g_mu.sum(0)
+        grads, _ = backward(self.actor_body, atape, g.mm(g_mu, actor.mu.weight), relu_last=True, gemm=g)
         assign(self.actor_body, grads)
         adam_step(ag.actor_opt)
         metrics["losses/actor"] = actor_loss.item()

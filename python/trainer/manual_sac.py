@@ -31,6 +31,7 @@ import torch
 from torch import nn
 
 from trainer.config import manual_supported
+from trainer.gemm import TORCH, Gemm
 from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, BF16Linear
 
 if TYPE_CHECKING:
@@ -63,9 +64,12 @@ class Tape:
         self.relu_out: list[torch.Tensor] = []
 
 
-def forward(layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tape | None = None) -> torch.Tensor:
+def forward(
+    layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tape | None = None, gemm: Gemm = TORCH,
+) -> torch.Tensor:
     """``layers`` with ReLU between them (and after the last with ``relu_last``), as
-    ``nn.Sequential`` computes it; with ``tape``, records what :func:`backward` needs."""
+    ``nn.Sequential`` computes it; with ``tape``, records what :func:`backward` needs.
+    ``gemm`` multiplies the float32 layers (trainer/gemm.py)."""
     h = x
     n = len(layers)
     for k, lin in enumerate(layers):
@@ -79,7 +83,7 @@ def forward(layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tap
                 h = h.float()
         else:
             inp, w = h, lin.weight
-            h = nn.functional.linear(h, w, lin.bias)
+            h = gemm.linear(h, w, lin.bias)
         if relu:
             h = h.relu_()
             if tape is not None:
@@ -92,13 +96,15 @@ def forward(layers: list[nn.Linear], x: torch.Tensor, relu_last: bool, tape: Tap
 
 def backward(
     layers: list[nn.Linear], tape: Tape, d: torch.Tensor, relu_last: bool, weights: bool = True, input_cols: slice | None = None,
-    rows: int | slice | None = None,
+    rows: int | slice | torch.Tensor | None = None, gemm: Gemm = TORCH,
 ) -> tuple[list[tuple[torch.Tensor, torch.Tensor]], torch.Tensor | None]:
     """Backpropagates ``d`` (the loss gradient at the output) through a :func:`forward` pass.
 
-    ``rows`` (a slice, or ``n`` for the first n) picks the rows of the pass that ``d``
-    belongs to; the others get no gradient. Returns ``[(dW, db)]`` per layer (empty unless
-    ``weights``) and, with ``input_cols``, the gradient at those columns of the input."""
+    ``rows`` (a slice, ``n`` for the first n, or a tensor of row indices) picks the rows of
+    the pass that ``d`` belongs to; the others get no gradient. Returns ``[(dW, db)]`` per
+    layer (empty unless ``weights``) and, with ``input_cols``, the gradient at those columns
+    of the input.
+    ``gemm`` multiplies the float32 products (trainer/gemm.py)."""
     n = len(layers)
     r = slice(None) if rows is None else slice(rows) if isinstance(rows, int) else rows
     grads: list[tuple[torch.Tensor, torch.Tensor]] = []
@@ -106,19 +112,19 @@ def backward(
         d = torch.ops.aten.threshold_backward(d, tape.relu_out[n - 1][r], 0)
     dx = None
     for k in range(n - 1, -1, -1):
-        lin, inp = layers[k], tape.inputs[k][r]
-        low = isinstance(lin, BF16Linear)
+        low = isinstance(layers[k], BF16Linear)
         db_ = d.to(BF16) if low and d.dtype != BF16 else d
         if weights:
+            inp = tape.inputs[k][r]
             # For a narrow input (the first layer's raw state) MKL's product with a
             # transposed left operand is slow on AVX2 (90 vs 55 us at 256 x 256 x 21,
             # BENCHMARKS.md session 12); the transposed product has the same terms (its float
             # sums may run in another order).
-            dw = inp.t().mm(db_).t().contiguous() if inp.shape[-1] < NARROW else db_.t().mm(inp)
+            dw = gemm.mm(inp.t(), db_).t().contiguous() if inp.shape[-1] < NARROW else gemm.mm(db_.t(), inp)
             db = db_.sum(0)
             grads.append((dw.float(), db.float()) if low else (dw, db))
         if k > 0:
-            d = db_.mm(tape.weights[k])
+            d = gemm.mm(db_, tape.weights[k])
             below = tape.relu_out[k - 1][r]
             if d.dtype != below.dtype:  # a bf16 ReLU output (see forward) keeps d in bf16
                 d = d.float()
@@ -126,7 +132,7 @@ def backward(
         elif input_cols is not None:
             # (W_cols^T d^T)^T: a product with only len(cols) output columns is slow in MKL
             # (100 vs 23 us for the 3 action columns at 256 x 256)
-            dx = tape.weights[k][:, input_cols].t().contiguous().mm(db_.t()).t()
+            dx = gemm.mm(tape.weights[k][:, input_cols].t().contiguous(), db_.t()).t()
             if low:
                 dx = dx.float()
     grads.reverse()
@@ -208,10 +214,14 @@ class ManualSAC:
         self.critics = [linears(c.q) for c in agent.critics]
         self.targets = [linears(c.q) for c in agent.critics_target]
         self.pre = agent.actor.pre  # the critics' pre is the same map (GoalDelta or identity)
+        self.gemm = Gemm(agent.cfg.gemm, agent.cfg.threads)
 
     def q(self, nets: list[list[nn.Linear]], x: torch.Tensor, act: torch.Tensor, tapes: list[Tape] | None = None) -> list[torch.Tensor]:
         inp = torch.cat([x, act], -1)
-        return [forward(layers, inp, relu_last=False, tape=None if tapes is None else tapes[i]).squeeze(-1) for i, layers in enumerate(nets)]
+        return [
+            forward(layers, inp, relu_last=False, tape=None if tapes is None else tapes[i], gemm=self.gemm).squeeze(-1)
+            for i, layers in enumerate(nets)
+        ]
 
     @torch.no_grad()
     def update(self, b: "TensorBatch", n_demo: int) -> dict[str, float]:
@@ -225,8 +235,9 @@ class ManualSAC:
         xx = self.pre(torch.cat([b.next_obs, b.obs]))
         x2, x = xx[:n], xx[n:]
         atape = Tape()
-        h = forward(self.actor_body, xx, relu_last=True, tape=atape)
-        mu_all, ls_all = actor.mu(h), actor.log_std(h)
+        h = forward(self.actor_body, xx, relu_last=True, tape=atape, gemm=self.gemm)
+        mu_all = self.gemm.linear(h, actor.mu.weight, actor.mu.bias)
+        ls_all = self.gemm.linear(h, actor.log_std.weight, actor.log_std.bias)
         log_std = ls_all.clamp(LOG_STD_MIN, LOG_STD_MAX)
         std_all = log_std.exp()
         eps_all = torch.cat([torch.randn_like(mu_all[:n]), torch.randn_like(mu_all[n:])])
@@ -250,7 +261,7 @@ class ManualSAC:
         for layers, tape, q in zip(self.critics, tapes, qs):
             err = q - y
             critic_loss = critic_loss + (err * err).mean()
-            grads, _ = backward(layers, tape, (2.0 / n * err).unsqueeze(-1), relu_last=False)
+            grads, _ = backward(layers, tape, (2.0 / n * err).unsqueeze(-1), relu_last=False, gemm=self.gemm)
             assign(layers, grads)
         adam_step(ag.critic_opt)
         metrics = {"losses/critic": critic_loss.item()}
@@ -283,16 +294,20 @@ class ManualSAC:
         else:
             actor_loss = j.mean()
         # d(-w min(q1, q2)) / dq_i: to the smaller critic, half each on a tie (torch.min)
+        # Each row's gradient flows through one critic (both on a tie), so each backward
+        # pass takes only its own rows: half the products of two full passes.
         tie = (q1 == q2).float() * 0.5
         d1 = -w * ((q1 < q2).float() + tie)
         d2 = -w * ((q2 < q1).float() + tie)
         na = b.act.shape[-1]
         cols = slice(x.shape[-1], x.shape[-1] + na)
-        da = None
+        da = torch.zeros(n, na, device=x.device, dtype=a.dtype)
         for layers, tape, d in zip(self.critics, ctapes, (d1, d2)):
-            _, dx = backward(layers, tape, d.unsqueeze(-1), relu_last=False, weights=False, input_cols=cols, rows=n)
-            da = dx if da is None else da + dx
-        assert da is not None
+            sel = d.nonzero().squeeze(-1)
+            if len(sel):
+                _, dx = backward(layers, tape, d[sel].unsqueeze(-1), relu_last=False, weights=False, input_cols=cols, rows=sel, gemm=self.gemm)
+                assert dx is not None
+                da.index_add_(0, sel, dx)
         g_u = da * (1.0 - a * a) + (w * alpha * 2.0) * a
         g_mu = g_u
         if g_mu_bc is not None:
@@ -301,10 +316,11 @@ class ManualSAC:
         in_range = (ls_raw >= LOG_STD_MIN) & (ls_raw <= LOG_STD_MAX)
         g_ls = (g_u * std * eps - w * alpha) * in_range
         h_a = h[n:]
-        actor.mu.weight.grad, actor.mu.bias.grad = g_mu.t().mm(h_a), g_mu.sum(0)
-        actor.log_std.weight.grad, actor.log_std.bias.grad = g_ls.t().mm(h_a), g_ls.sum(0)
-        dh = g_mu.mm(actor.mu.weight) + g_ls.mm(actor.log_std.weight)
-        grads, _ = backward(self.actor_body, atape, dh, relu_last=True, rows=slice(n, None))
+        mm = self.gemm.mm
+        actor.mu.weight.grad, actor.mu.bias.grad = mm(g_mu.t(), h_a), g_mu.sum(0)
+        actor.log_std.weight.grad, actor.log_std.bias.grad = mm(g_ls.t(), h_a), g_ls.sum(0)
+        dh = mm(g_mu, actor.mu.weight).add_(mm(g_ls, actor.log_std.weight))
+        grads, _ = backward(self.actor_body, atape, dh, relu_last=True, rows=slice(n, None), gemm=self.gemm)
         assign(self.actor_body, grads)
         adam_step(ag.actor_opt)
         metrics["losses/actor"] = actor_loss.item()

@@ -22,7 +22,7 @@ import torch
 SOURCE_ROOT = Path(__file__).resolve().parents[2]
 """The repository root when the trainer runs from a checkout (python/trainer/ inside it)."""
 
-COMPARED = ("python", "torch", "numpy", "cpu_capability", "source_commit")
+COMPARED = ("python", "torch", "numpy", "cpu_capability", "source_commit", "gemm")
 """Fields whose change between two entries of a run is reported on resume."""
 
 
@@ -75,11 +75,13 @@ def environment() -> dict:
     }
 
 
-def record(run_dir: Path, epoch: int) -> list[str]:
+def record(run_dir: Path, epoch: int, gemm: str | None = None) -> list[str]:
     """Appends ``{"epoch": epoch, **environment()}`` to ``run_dir/environment.json`` (a
     JSON list, rewritten atomically) and returns, for a resume, the fields in
     :data:`COMPARED` that differ from the previous entry (empty when none do). A start at
-    epoch 0 begins a new list (a run folder left by a start that never checkpointed)."""
+    epoch 0 begins a new list (a run folder left by a start that never checkpointed).
+    ``gemm``: the BLAS backend the run's updates multiply with (trainer/gemm.py), recorded
+    and compared too."""
     path = run_dir / "environment.json"
     entries: list[dict] = []
     if path.exists() and epoch > 0:
@@ -88,8 +90,8 @@ def record(run_dir: Path, epoch: int) -> list[str]:
             entries = loaded if isinstance(loaded, list) else []
         except json.JSONDecodeError:
             print(f"warning: {path} is not valid JSON; starting a new one", file=sys.stderr)
-    now = {"epoch": epoch, **environment()}
-    changed = [k for k in COMPARED if entries and entries[-1].get(k) != now[k]]
+    now = {"epoch": epoch, **environment(), **({"gemm": gemm} if gemm is not None else {})}
+    changed = [k for k in COMPARED if entries and k in now and entries[-1].get(k) != now[k]]
     entries.append(now)
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(entries, indent=1))

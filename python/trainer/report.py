@@ -65,7 +65,7 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
     return groups
 
 
-PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl",
+PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl", "gemm",
            "matmul_precision"}
 """Config fields that may differ between the seeds of one table row. ``matmul_precision``
 is among them because it is chosen for the CPU at hand (bf16 only pays with native

@@ -206,7 +206,8 @@ class Trainer:
         ev = self.evaluator
         eval_set = {"task": cfg.task, "seed": cfg.eval_seed, "reachable_only": cfg.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
         (self.dir / "eval_set.json").write_text(json.dumps(eval_set))
-        changed = provenance.record(self.dir, self.epoch)
+        manual = self.agent.manual
+        changed = provenance.record(self.dir, self.epoch, gemm=manual.gemm.backend if manual is not None else "torch")
         if changed:
             print(
                 f"warning: resuming {self.dir.name} at epoch {self.epoch} under a different build ({', '.join(changed)} changed; "

@@ -49,6 +49,10 @@ def params(agent: Agent) -> dict[str, torch.Tensor]:
         ({"algo": "ddpg", "hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
         ({"algo": "ddpg", "hidden": (32, 16), "goal_delta": False, "q_target_max": 1.0, "q_filter": False}, 16),
         ({"algo": "ddpg", "hidden": (32, 16), "n_step": 3}, 0),
+        # both BLAS backends (trainer/gemm.py) on layers wide enough for numpy's
+        ({"hidden": (64, 48), "gemm": "openblas"}, 16),
+        ({"hidden": (64, 48), "gemm": "torch"}, 16),
+        ({"algo": "ddpg", "hidden": (64, 48), "gemm": "openblas"}, 16),
     ],
 )
 def test_manual_update_matches_autograd(kw, n_demo):
@@ -68,6 +72,27 @@ def test_manual_update_matches_autograd(kw, n_demo):
         assert a.keys() == m.keys()
         for k in a:
             assert m[k] == pytest.approx(a[k], rel=1e-4, abs=1e-6), k
+
+
+@pytest.mark.parametrize("gemm", ["torch", "openblas"])
+def test_twin_critic_tie_sends_half_the_gradient_to_each(gemm):
+    """Critic 2 a copy of critic 1: every row of the actor loss is a tie of torch.min, whose
+    gradient goes half to each critic, and the manual update's per-critic row selection
+    must give autograd's actor."""
+    bs = batches(2)
+    agents = []
+    for impl in ("autograd", "manual"):
+        torch.manual_seed(0)
+        ag = Agent(TrainConfig(update_impl=impl, method="silp", hidden=(64, 48), gemm=gemm), torch.device("cpu"))
+        ag.critics[1].load_state_dict(ag.critics[0].state_dict())
+        ag.critics_target[1].load_state_dict(ag.critics_target[0].state_dict())
+        ag.update(bs[0], 16)
+        agents.append(ag)
+    (pa, pm) = (params(a) for a in agents)
+    for k in pa:
+        if k.startswith("actor"):
+            scale = pa[k].abs().max().item() + 1e-6
+            assert (pa[k] - pm[k]).abs().max().item() <= 1e-5 * scale, k
 
 
 def test_auto_picks_manual_where_it_applies():

@@ -593,6 +593,10 @@ def test_environment_record_flags_a_resume_under_another_build(tmp_path):
     assert provenance.record(tmp_path, 50) == ["torch"]
     assert provenance.record(tmp_path, 100) == []
     assert [e["epoch"] for e in json.loads((tmp_path / "environment.json").read_text())] == [0, 50, 100]
+    # the updates' BLAS backend (trainer/gemm.py): recorded, and a switch is flagged
+    assert provenance.record(tmp_path, 150, gemm="torch") == ["gemm"]
+    assert provenance.record(tmp_path, 200, gemm="openblas") == ["gemm"]
+    assert json.loads((tmp_path / "environment.json").read_text())[-1]["gemm"] == "openblas"
     # the repository's own commit, when run from a checkout
     commit = provenance.source_commit()
     assert commit is None or len(commit.split("+")[0]) == 40

@@ -1,0 +1,119 @@
+"""The matrix products of the hand-written updates (trainer/manual_sac.py, manual_ddpg.py),
+on torch's BLAS or on numpy's.
+
+Why: torch's x86 CPU wheels multiply float32 through MKL, and on AMD CPUs MKL's sgemm is
+the slower of the two BLAS at hand: on one core of the AVX2 EPYC of sessions 12-16, the
+hidden-layer products of an update (256 x 512 x 256 and the like, operands not in cache)
+take 1.18-1.22x as long in MKL as in the OpenBLAS that numpy's wheels carry, the 64-wide
+ones 1.03-1.04x (``benches/bench_gemm.py``). In a whole update, with the rest of it and a
+training run on the other core, that is 1.05x the updates/s on the paper's networks and
+none on SB3's 256-256 (``benches/bench_gemm_ab.py``; BENCHMARKS.md "Session 16").
+
+The numpy backend hands each float32 CPU product to ``numpy.matmul`` on zero-copy views of
+the tensors' memory and writes into a fresh tensor, so everything around it stays torch.
+It gives other float rounding than MKL (different summation order): a run's results
+depend on its backend as they do on its CPU, and one backend on one machine is
+deterministic (OpenBLAS at one thread).
+
+``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is AMD's (Intel's are
+MKL's own target, and neither they nor other CPUs were measured against OpenBLAS here) and
+threadpoolctl (which holds OpenBLAS to the run's threads) is installed, ``torch``
+otherwise; :func:`resolve` says which.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from functools import cache
+
+import numpy as np
+import torch
+
+from trainer.config import GEMM_BACKENDS
+
+
+@cache
+def cpu_vendor() -> str:
+    """The ``vendor_id`` of /proc/cpuinfo (e.g. ``AuthenticAMD``, ``GenuineIntel``), or ``""``."""
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith("vendor_id"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
+
+
+@cache
+def numpy_blas() -> str:
+    """The BLAS numpy was built with, lower case (``scipy-openblas``, ``openblas``, ``mkl``, ...)."""
+    try:
+        cfg = np.show_config(mode="dicts")
+        return str(cfg["Build Dependencies"]["blas"]["name"]).lower()  # type: ignore[index]
+    except Exception:  # numpy < 1.26 has no dict mode
+        return ""
+
+
+def resolve(backend: str) -> str:
+    """``torch`` or ``openblas`` for a :data:`GEMM_BACKENDS` value (``auto`` decided as the
+    module doc says). Raises ValueError for other names."""
+    if backend not in GEMM_BACKENDS:
+        raise ValueError(f"unknown gemm backend {backend!r}; valid: {', '.join(GEMM_BACKENDS)}")
+    if backend != "auto":
+        return backend
+    usable = "openblas" in numpy_blas() and importlib.util.find_spec("threadpoolctl") is not None
+    return "openblas" if usable and cpu_vendor() == "AuthenticAMD" else "torch"
+
+
+def _blasable(a: torch.Tensor) -> torch.Tensor:
+    """``a`` if BLAS can read it as it lies (row- or column-major, any leading stride), else a copy."""
+    return a if a.stride(-1) == 1 or a.stride(-2) == 1 else a.contiguous()
+
+
+MIN_SIDE = 32
+"""Products with a side below this stay in torch on every backend: OpenBLAS is the slower
+one for the narrow products of an update (a layer of 1-3 outputs or 18-21 inputs, 1.3-6x
+slower at batch 256 on the AVX2 EPYC; at 64 and above it is the faster, BENCHMARKS.md
+"Session 16")."""
+
+
+class Gemm:
+    """``mm(a, b) = a @ b`` and ``linear(x, w, bias) = x @ w.T + bias`` on one backend
+    (:data:`GEMM_BACKENDS`). Products that are not float32 2-D CPU tensors (bfloat16
+    layers, CUDA) or have a side below :data:`MIN_SIDE` always go through torch."""
+
+    def __init__(self, backend: str = "torch", threads: int = 1) -> None:
+        self.backend = resolve(backend)
+        if self.backend == "openblas":
+            # numpy's OpenBLAS starts one thread per core; the runs here are one thread each
+            # (TrainConfig.threads), like torch's.
+            try:
+                from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+            except ImportError as e:
+                raise ImportError("gemm backend openblas needs threadpoolctl (pip install threadpoolctl)") from e
+            threadpool_limits(limits=threads, user_api="blas")
+
+    def _numpy(self, a: torch.Tensor, b: torch.Tensor) -> bool:
+        return (
+            self.backend == "openblas" and a.dtype == torch.float32 and b.dtype == torch.float32
+            and a.device.type == "cpu" and b.device.type == "cpu" and a.dim() == 2 and b.dim() == 2
+            and min(a.shape[0], a.shape[1], b.shape[1]) >= MIN_SIDE
+        )
+
+    def mm(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        if not self._numpy(a, b):
+            return a.mm(b)
+        out = torch.empty(a.shape[0], b.shape[1])
+        np.matmul(_blasable(a).detach().numpy(), _blasable(b).detach().numpy(), out=out.numpy())
+        return out
+
+    def linear(self, x: torch.Tensor, w: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
+        if not self._numpy(x, w):
+            return torch.nn.functional.linear(x, w, bias)
+        out = self.mm(x, w.t())
+        return out if bias is None else out.add_(bias)
+
+
+TORCH = Gemm("torch")
+"""Torch's own products (the default of :func:`trainer.manual_sac.forward` and ``backward``)."""
