@@ -2,9 +2,12 @@
 ``Agent.update`` (batch 256, one thread), SB3's network by default.
 
 Usage: python benches/profile_update.py [--hidden 256 256] [--precision fp32] [--method baseline] [--impl auto]
+       [--gemm torch]
 Prints the top ops by self CPU time, then one JSON line: the share of the matrix products
-(aten::mm, aten::addmm) in the profiled time and the op calls per update. The GEMMs are the
-work a faster update cannot avoid; the rest is per-op overhead.
+(aten::mm, aten::addmm) in the profiled time, their floating-point operations per update
+(the profiler's count) and the op calls per update. The GEMMs are the work a faster update
+cannot avoid; the rest is per-op overhead. Products that ``--gemm openblas`` hands to numpy
+(trainer/gemm.py) are invisible to the profiler: pass ``--gemm torch`` to see them all.
 """
 
 from __future__ import annotations
@@ -33,11 +36,14 @@ def main() -> None:
     p.add_argument("--method", default="baseline", choices=["baseline", "silp"])
     p.add_argument("--n", type=int, default=100)
     p.add_argument("--impl", default="auto", choices=["auto", "manual", "autograd"], help="TrainConfig.update_impl")
+    p.add_argument("--gemm", default=None, choices=["auto", "torch", "openblas"], help="TrainConfig.gemm (default: the config's)")
     a = p.parse_args()
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    cfg = TrainConfig(algo="sac", hidden=tuple(a.hidden), method=a.method, matmul_precision=a.precision, update_impl=a.impl)
+    # --gemm only when given, so that the script also profiles trainers from before the setting
+    extra = {} if a.gemm is None else {"gemm": a.gemm}
+    cfg = TrainConfig(algo="sac", hidden=tuple(a.hidden), method=a.method, matmul_precision=a.precision, update_impl=a.impl, **extra)
     agent = Agent(cfg, torch.device("cpu"))
     buf, demos = filled(100_000, rng), filled(10_000, rng)
     n_demo = cfg.demo_batch if a.method == "silp" else 0
@@ -49,7 +55,7 @@ def main() -> None:
     for _ in range(50):
         agent.update(batch(), n_demo)
     batches = [batch() for _ in range(a.n)]
-    with profile(activities=[ProfilerActivity.CPU]) as prof:
+    with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
         for b in batches:
             agent.update(b, n_demo)
     ka = prof.key_averages()
@@ -60,6 +66,7 @@ def main() -> None:
     gemms = sum(e.count for e in ka if e.key in ("aten::mm", "aten::addmm"))
     print(json.dumps({"hidden": a.hidden, "precision": a.precision, "method": a.method, "update_impl": "manual" if cfg.manual_update else "autograd",
                       "gemm_share": round(gemm / total, 3),
+                      "gemm_gflop_per_update": round(sum(e.flops for e in ka if e.key in ("aten::mm", "aten::addmm")) / a.n / 1e9, 4),
                       "gemms_per_update": gemms / a.n, "aten_calls_per_update": calls / a.n,
                       "profiled_ms_per_update": round(total / 1000 / a.n, 2)}))
 
