@@ -25,7 +25,6 @@ import torch
 
 from trainer.agent import Agent
 from trainer.config import TrainConfig
-from trainer.gemm import resolve
 from trainer.replay import Batch, ReplayBuffer
 
 
@@ -64,7 +63,7 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, prec
         cpu.append(n / (time.process_time() - c0))
     return {
         "algo": algo, "hidden": list(hidden), "method": method, "precision": precision, "compiled": compile, "update_impl": "manual" if cfg.manual_update else "autograd",
-        "gemm": resolve(gemm) if cfg.manual_update else "torch", "updates_per_s": float(np.median(rates)),
+        "gemm": agent.manual.gemm.backend if agent.manual is not None else "torch", "updates_per_s": float(np.median(rates)),
         "updates_per_cpu_s": float(np.median(cpu)), "reps": rates,
     }
 
