@@ -74,6 +74,8 @@ class Agent:
         ]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
+        # Weight averages of the actor for evaluation only (TrainConfig.actor_ema)
+        self.actor_emas = [copy.deepcopy(self.actor).requires_grad_(False) for _ in cfg.actor_ema]
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
         self.actor_params = list(self.actor.parameters())
         self.actor_opt = torch.optim.Adam(self.actor_params, lr=cfg.actor_lr, fused=True)
@@ -86,8 +88,14 @@ class Agent:
 
     # ---- acting -------------------------------------------------------------------------
     @torch.no_grad()
-    def act(self, obs: np.ndarray, explore: bool, rng: np.random.Generator) -> np.ndarray:
+    def act(self, obs: np.ndarray, explore: bool, rng: np.random.Generator, ema: int | None = None) -> np.ndarray:
+        """Actions for a batch of states; ``ema`` (an index into ``cfg.actor_ema``) takes the
+        deterministic action of that weight average instead of the actor's."""
         o = self.norm(torch.as_tensor(obs, dtype=torch.float32, device=self.device))
+        if ema is not None:
+            if explore:
+                raise ValueError("the actor_ema averages only act deterministically (explore=False)")
+            return self.actor_emas[ema](o).cpu().numpy().astype(np.float64)
         if not explore:
             return self.actor(o).cpu().numpy().astype(np.float64)
         if self.sac:
@@ -129,6 +137,7 @@ class Agent:
             polyak(self.critics_target, self.critics, cfg.tau)
             if self.actor_target is not None:
                 polyak(self.actor_target, self.actor, cfg.tau)
+            self.update_emas()
             return metrics
         alpha = self.log_alpha.exp().detach()
         y = self.td_target(b, alpha)
@@ -174,7 +183,13 @@ class Agent:
         polyak(self.critics_target, self.critics, cfg.tau)
         if self.actor_target is not None:
             polyak(self.actor_target, self.actor, cfg.tau)
+        self.update_emas()
         return metrics
+
+    def update_emas(self) -> None:
+        """Moves each ``cfg.actor_ema`` average towards the actor by its rate (after an actor step)."""
+        for rate, ema in zip(self.cfg.actor_ema, self.actor_emas):
+            polyak(ema, self.actor, rate)
 
     def bc_update(self, demo: Batch) -> dict[str, float]:
         """Pure behaviour cloning (method bc): mean squared error to the demo actions."""
@@ -183,6 +198,7 @@ class Agent:
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         self.actor_opt.step()
+        self.update_emas()
         return {"losses/bc": loss.detach().item()}
 
     # ---- state --------------------------------------------------------------------------
@@ -199,12 +215,15 @@ class Agent:
         }
         if self.actor_target is not None:
             d["actor_target"] = self.actor_target.state_dict()
+        if self.actor_emas:
+            d["actor_ema"] = [e.state_dict() for e in self.actor_emas]
         return d
 
-    def export_actor(self) -> nn.Module:
-        """A copy of the actor that takes raw states and has the plain layout: the goal-offset
-        feature and the normaliser folded into its first layer."""
-        actor = copy.deepcopy(self.actor).cpu()
+    def export_actor(self, ema: int | None = None) -> nn.Module:
+        """A copy of the actor (or of its ``ema``-th weight average) that takes raw states and
+        has the plain layout: the goal-offset feature and the normaliser folded into its
+        first layer."""
+        actor = copy.deepcopy(self.actor if ema is None else self.actor_emas[ema]).cpu()
         if isinstance(actor.pre, GoalDelta):  # obs_norm is off then (config check)
             actor.body[0] = fold_goal_delta(actor.body[0])
             actor.pre = nn.Identity()
@@ -226,3 +245,6 @@ class Agent:
             self.norm.load_state_dict({k: v.numpy() for k, v in d["obs_norm"].items()})
         if self.actor_target is not None:
             self.actor_target.load_state_dict(d["actor_target"])
+        # The config identity (checkpoint.load) has already matched cfg.actor_ema.
+        for ema, sd in zip(self.actor_emas, d.get("actor_ema", [])):
+            ema.load_state_dict(sd)

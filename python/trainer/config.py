@@ -26,6 +26,7 @@ LEGACY = {
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
     "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
+    "actor_ema": [], "export_ema": False,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -204,6 +205,16 @@ class TrainConfig:
     """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
     bc_policies: tuple[str, ...] = ()
     """BC: actor .safetensors files to collect demonstrations from (equal share each)."""
+    actor_ema: tuple[float, ...] = ()
+    """Rates of exponential moving averages of the actor's weights (ours; none by default):
+    after every actor step each average moves ``e <- e + rate (a - e)`` towards the actor
+    (Polyak averaging, as SAC's target critics are kept) and is evaluated beside the actor at
+    every evaluation, in the ``eval_ema<rate>/...`` columns. Training does not read them:
+    the actor, critics and ``eval/...`` columns are those of a run without them. A rate of
+    ``r`` averages over about ``1/r`` updates (0.001: 16 epochs of the paper's 64)."""
+    export_ema: bool = False
+    """Export the first :attr:`actor_ema` average as the run's policy (``actor.safetensors``
+    and ``policy.mcap``) instead of the actor itself."""
     eval_every: int = 20
     """Evaluate every this many epochs (paper logs every 20)."""
     eval_episodes: int = 100
@@ -240,6 +251,7 @@ class TrainConfig:
         self.out = Path(self.out)
         self.hidden = tuple(int(h) for h in self.hidden)
         self.bc_policies = tuple(str(p) for p in self.bc_policies)
+        self.actor_ema = tuple(float(r) for r in self.actor_ema)
 
     @property
     def name(self) -> str:
@@ -328,6 +340,11 @@ class TrainConfig:
             raise ConfigError("critic_model_features and critic_reward_model compute f_s on raw observations; they do not combine with obs_norm")
         if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
             raise ConfigError("gamma must be in (0, 1) and tau in (0, 1]")
+        bad_rates = [r for r in self.actor_ema if not 0 < r <= 1]  # NaN fails the test too
+        if bad_rates or len(set(self.actor_ema)) != len(self.actor_ema):
+            raise ConfigError(f"actor_ema rates must be distinct and in (0, 1], got {list(self.actor_ema)}")
+        if self.export_ema and not self.actor_ema:
+            raise ConfigError("export_ema exports the first actor_ema average; pass --actor-ema RATE [RATE ...]")
 
     def to_json(self) -> str:
         d = dataclasses.asdict(self)
@@ -339,6 +356,7 @@ class TrainConfig:
         d = {**LEGACY, **json.loads(text)}
         d["hidden"] = tuple(d["hidden"])
         d["bc_policies"] = tuple(d.get("bc_policies", ()))
+        d["actor_ema"] = tuple(d["actor_ema"])
         known = {f.name for f in dataclasses.fields(TrainConfig)}
         return TrainConfig(**{k: v for k, v in d.items() if k in known})
 

@@ -12,10 +12,17 @@ COLUMNS = [
 ]
 
 
+def ema_prefix(rate: float) -> str:
+    """The column prefix of an actor weight average's evaluation (TrainConfig.actor_ema), e.g. ``eval_ema0.001/``."""
+    return f"eval_ema{rate:g}/"
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
+    """:data:`COLUMNS`, then the weight averages' evaluation columns the rows hold, atomically."""
+    extra = sorted({k for r in rows for k in r if k.startswith("eval_ema")})
     tmp = path.with_suffix(".tmp")
     with tmp.open("w", newline="") as f:
-        w = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
+        w = csv.DictWriter(f, COLUMNS + extra, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
     tmp.replace(path)
@@ -30,7 +37,12 @@ def plot_curves(rows: list[dict], path: Path, title: str) -> None:
 
     ep = [r["epoch"] for r in rows]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
-    a.plot(ep, [100 * r["eval/success_rate"] for r in rows], color="tab:red")
+    a.plot(ep, [100 * r["eval/success_rate"] for r in rows], color="tab:red", label="actor")
+    emas = sorted({k for r in rows for k in r if k.startswith("eval_ema") and k.endswith("/success_rate")})
+    for k in emas:
+        a.plot(ep, [100 * r.get(k, float("nan")) for r in rows], label=k.split("/")[0].removeprefix("eval_") + " average", alpha=0.8)
+    if emas:
+        a.legend(loc="lower right", fontsize=8)
     a.set(xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100), title=title)
     a.grid(alpha=0.3)
     b.plot(ep, [r["env_steps"] for r in rows], color="tab:blue")

@@ -24,7 +24,7 @@ from trainer.config import TrainConfig
 from trainer.demos import PrmDemos, collect_policy_demos, plan_silp_demos
 from trainer.stay_rows import stay_rows
 from trainer.evaluate import Evaluator, reachable_draws
-from trainer.logs import TensorBoard, plot_curves, write_csv
+from trainer.logs import TensorBoard, ema_prefix, plot_curves, write_csv
 from trainer.replay import Batch, ReplayBuffer
 from trainer.rollout import run_episodes
 
@@ -105,8 +105,18 @@ class Trainer:
         self.last_good = self.ckpt_path
 
     # ---- one epoch ------------------------------------------------------------------------
-    def policy(self, explore: bool):
-        return lambda obs: self.agent.act(obs, explore, self.rng)
+    def policy(self, explore: bool, ema: int | None = None):
+        """The actor's (or, with ``ema``, that weight average's) batched action function."""
+        return lambda obs: self.agent.act(obs, explore, self.rng, ema)
+
+    def evaluate(self) -> dict[str, float]:
+        """The evaluation columns of a row: the actor's (``eval/...``) and each weight
+        average's (``eval_ema<rate>/...``, TrainConfig.actor_ema)."""
+        out = self.evaluator(self.policy(explore=False))
+        for i, rate in enumerate(self.cfg.actor_ema):
+            prefix = ema_prefix(rate)
+            out.update({prefix + k.removeprefix("eval/"): v for k, v in self.evaluator(self.policy(False, i)).items()})
+        return out
 
     def behaviour_policy(self):
         """What collects this epoch's episodes: uniform random actions in the random phase,
@@ -238,7 +248,7 @@ class Trainer:
                         "wall_s": round(self.wall, 3), "updates_per_s": self.updates / max(self.wall, 1e-9),
                         "planner_s": round(self.planner_s, 4), "demos": len(self.demos) if self.demos is not None else 0,
                         "train/success_rate": train_sr, **metrics,
-                        **self.evaluator(self.policy(explore=False)),
+                        **self.evaluate(),
                     }
                     self.rows.append(row)
                     tb.log(row, self.epoch)
@@ -261,12 +271,15 @@ class Trainer:
         write_csv(self.dir / "metrics.csv", self.rows)
         if self.rows:
             plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")
+        ema = 0 if cfg.export_ema else None
         meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "epoch": self.epoch}
-        ckpt_io.export_actor(self.agent.export_actor(), self.dir / "actor.safetensors", meta)
+        if ema is not None:
+            meta["actor_ema"] = cfg.actor_ema[0]
+        ckpt_io.export_actor(self.agent.export_actor(ema), self.dir / "actor.safetensors", meta)
         if cfg.mcap_episodes > 0:
             n = cfg.mcap_episodes
             silp.record_mcap(
-                str(self.dir / "policy.mcap"), self.policy(explore=False), task=cfg.task,
+                str(self.dir / "policy.mcap"), self.policy(False, ema), task=cfg.task,
                 episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.eval_radius,
                 workspace_exit=cfg.workspace_exit,
                 draws=list(reachable_draws(cfg.task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,

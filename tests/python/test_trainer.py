@@ -565,6 +565,71 @@ def test_same_seed_runs_are_identical(tmp_path):
                 assert x[k] == y[k], k
 
 
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+def test_actor_ema_is_the_polyak_average_of_the_actors_steps(algo):
+    """After each update every ``actor_ema`` average is ``e + rate (a - e)`` of the actor's
+    new weights, starting from the initial actor; the actor itself is that of an agent
+    without averages."""
+    from trainer.agent import Agent
+    from trainer.replay import Batch
+
+    n = 64
+    rng = np.random.default_rng(1)
+    f = lambda *shape: rng.normal(size=shape).astype(np.float32)  # noqa: E731
+    batches = [Batch(f(n, 15), np.tanh(f(n, 3)), f(n), f(n, 15), np.zeros(n, np.float32), np.ones(n, np.float32),
+                     np.full(n, -np.inf, np.float32)) for _ in range(4)]
+    agents = {}
+    for rates in ((), (0.3, 0.05)):
+        torch.manual_seed(3)
+        agents[rates] = Agent(TrainConfig(algo=algo, hidden=(32, 32), actor_ema=rates), torch.device("cpu"))
+    agent, plain = agents[(0.3, 0.05)], agents[()]
+    expect = [[p.detach().clone() for p in agent.actor.parameters()] for _ in range(2)]
+    for b in batches:
+        torch.manual_seed(4)
+        agent.update(b, n_demo=8)
+        torch.manual_seed(4)
+        plain.update(b, n_demo=8)
+        for e, rate in zip(expect, (0.3, 0.05)):
+            for x, p in zip(e, agent.actor.parameters()):
+                x += rate * (p.detach() - x)
+    for p, q in zip(agent.actor.parameters(), plain.actor.parameters()):
+        assert torch.equal(p, q)
+    for e, ema in zip(expect, agent.actor_emas):
+        for x, p in zip(e, ema.parameters()):
+            torch.testing.assert_close(p, x, atol=1e-6, rtol=1e-5)
+    moved = [max((x - p).abs().max().item() for x, p in zip(e, plain.actor.parameters())) for e in expect]
+    assert moved[1] > moved[0] > 1e-4  # the slower average lags the actor further
+    obs = np.random.default_rng(2).uniform(-1, 1, (5, 15))
+    assert not np.allclose(agent.act(obs, False, rng, ema=1), agent.act(obs, False, rng))
+    with pytest.raises(ValueError, match="deterministic"):
+        agent.act(obs, True, rng, ema=0)
+
+
+def test_actor_ema_runs_train_as_without_and_export_the_average(tmp_path):
+    from trainer.checkpoint import load_actor, load_agent
+
+    train(tmp_path / "plain", "--method", "silp")
+    train(tmp_path / "ema", "--method", "silp", "--actor-ema", "0.5", "0.05", "--export-ema", "--epochs", "2")
+    run = tmp_path / "ema" / "task2_sac_silp_s0"
+    train(tmp_path / "ema", "--method", "silp", "--actor-ema", "0.5", "0.05", "--export-ema", "--resume")
+    a, b = metrics(tmp_path / "plain" / "task2_sac_silp_s0"), metrics(run)
+    assert len(a) == len(b) == 2
+    for x, y in zip(a, b):
+        for k in x:
+            if k not in ("wall_s", "updates_per_s", "planner_s"):
+                assert x[k] == y[k], k
+        for rate in ("0.5", "0.05"):
+            for col in ("success_rate", "collision_rate", "episode_length"):
+                assert 0 <= float(y[f"eval_ema{rate}/{col}"]) <= (20 if col == "episode_length" else 1)
+    cfg, agent = load_agent(run)
+    x = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (50, 15)), dtype=torch.float32)
+    exported = load_actor(run / "actor.safetensors")
+    torch.testing.assert_close(exported(x), agent.export_actor(0)(x), atol=1e-6, rtol=0)
+    assert (exported(x) - agent.export_actor()(x)).abs().max() > 1e-4
+    p = train(tmp_path / "ema", "--method", "silp", "--actor-ema", "0.5", "--resume", check=False)
+    assert p.returncode != 0 and "actor_ema" in p.stderr
+
+
 def test_killed_and_resumed_run_matches_unbroken(tmp_path):
     train(tmp_path / "full", "--method", "her", "--algo", "ddpg")
     # "Kill" after epoch 2 (the checkpoint), then resume to epoch 4.
@@ -646,6 +711,11 @@ def test_config_validation():
         TrainConfig(target_entropy=float("nan")).validate()
     with pytest.raises(ConfigError, match="q_target_max"):
         TrainConfig(q_target_max=float("inf")).validate()
+    for rates in ((0.0,), (1.5,), (float("nan"),), (0.01, 0.01)):
+        with pytest.raises(ConfigError, match="actor_ema"):
+            TrainConfig(actor_ema=rates).validate()
+    with pytest.raises(ConfigError, match="--actor-ema"):
+        TrainConfig(export_ema=True).validate()
     # A config.json from before a setting existed reads back as the run behaved then.
     old = json.loads(TrainConfig().to_json())
     del old["goal_delta"], old["n_step"]
