@@ -49,10 +49,11 @@ def bc_loss(pi_demo: torch.Tensor, a_demo: torch.Tensor, q_filter: torch.Tensor)
     return (q_filter * ((pi_demo - a_demo) ** 2).sum(-1)).sum()
 
 
-def polyak(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """``t <- t + tau (s - t)`` for every parameter, in one fused multi-tensor kernel."""
+def polyak(target: list[torch.Tensor], source: list[torch.Tensor], tau: float) -> None:
+    """``t <- t + tau (s - t)`` for every pair of parameters, in one fused multi-tensor
+    kernel. Takes parameter lists made once: listing a module's parameters costs ~0.1 ms."""
     with torch.no_grad():
-        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+        torch._foreach_lerp_(target, source, tau)
 
 
 class Agent:
@@ -76,6 +77,11 @@ class Agent:
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
         # Weight averages of the actor for evaluation only (TrainConfig.actor_ema)
         self.actor_emas = [copy.deepcopy(self.actor).requires_grad_(False) for _ in cfg.actor_ema]
+        # (target, source) parameter lists of the Polyak updates after each step; parameters are
+        # updated and loaded in place, so the lists stay valid.
+        self.critic_pairs = (list(self.critics_target.parameters()), list(self.critics.parameters()))
+        self.actor_target_params = None if self.actor_target is None else list(self.actor_target.parameters())
+        self.ema_params = [list(e.parameters()) for e in self.actor_emas]
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
         self.actor_params = list(self.actor.parameters())
         self.actor_opt = torch.optim.Adam(self.actor_params, lr=cfg.actor_lr, fused=True)
@@ -88,14 +94,14 @@ class Agent:
 
     # ---- acting -------------------------------------------------------------------------
     @torch.no_grad()
-    def act(self, obs: np.ndarray, explore: bool, rng: np.random.Generator, ema: int | None = None) -> np.ndarray:
-        """Actions for a batch of states; ``ema`` (an index into ``cfg.actor_ema``) takes the
-        deterministic action of that weight average instead of the actor's."""
+    def act(self, obs: np.ndarray, explore: bool, rng: np.random.Generator, actor: nn.Module | None = None) -> np.ndarray:
+        """Actions for a batch of states; ``actor`` (an actor average or a kept copy of the
+        same architecture) gives the deterministic action instead of the training actor."""
         o = self.norm(torch.as_tensor(obs, dtype=torch.float32, device=self.device))
-        if ema is not None:
+        if actor is not None:
             if explore:
-                raise ValueError("the actor_ema averages only act deterministically (explore=False)")
-            return self.actor_emas[ema](o).cpu().numpy().astype(np.float64)
+                raise ValueError("only the training actor explores; other actors act deterministically (explore=False)")
+            return actor(o).cpu().numpy().astype(np.float64)
         if not explore:
             return self.actor(o).cpu().numpy().astype(np.float64)
         if self.sac:
@@ -134,10 +140,7 @@ class Agent:
         cfg = self.cfg
         if self.manual is not None:
             metrics = self.manual.update(b, n_demo)
-            polyak(self.critics_target, self.critics, cfg.tau)
-            if self.actor_target is not None:
-                polyak(self.actor_target, self.actor, cfg.tau)
-            self.update_emas()
+            self.update_targets()
             return metrics
         alpha = self.log_alpha.exp().detach()
         y = self.td_target(b, alpha)
@@ -180,16 +183,21 @@ class Agent:
             self.alpha_opt.step()
             metrics["losses/alpha"] = alpha_loss.detach().item()
             metrics["charts/alpha"] = alpha.detach().item()
-        polyak(self.critics_target, self.critics, cfg.tau)
-        if self.actor_target is not None:
-            polyak(self.actor_target, self.actor, cfg.tau)
-        self.update_emas()
+        self.update_targets()
         return metrics
+
+    def update_targets(self) -> None:
+        """The Polyak steps after an update: target critics (and DDPG's target actor) by
+        ``cfg.tau``, then the actor averages."""
+        polyak(*self.critic_pairs, self.cfg.tau)
+        if self.actor_target_params is not None:
+            polyak(self.actor_target_params, self.actor_params, self.cfg.tau)
+        self.update_emas()
 
     def update_emas(self) -> None:
         """Moves each ``cfg.actor_ema`` average towards the actor by its rate (after an actor step)."""
-        for rate, ema in zip(self.cfg.actor_ema, self.actor_emas):
-            polyak(ema, self.actor, rate)
+        for rate, params in zip(self.cfg.actor_ema, self.ema_params):
+            polyak(params, self.actor_params, rate)
 
     def bc_update(self, demo: Batch) -> dict[str, float]:
         """Pure behaviour cloning (method bc): mean squared error to the demo actions."""
@@ -219,11 +227,11 @@ class Agent:
             d["actor_ema"] = [e.state_dict() for e in self.actor_emas]
         return d
 
-    def export_actor(self, ema: int | None = None) -> nn.Module:
-        """A copy of the actor (or of its ``ema``-th weight average) that takes raw states and
-        has the plain layout: the goal-offset feature and the normaliser folded into its
-        first layer."""
-        actor = copy.deepcopy(self.actor if ema is None else self.actor_emas[ema]).cpu()
+    def export_actor(self, actor: nn.Module | None = None) -> nn.Module:
+        """A copy of the actor (or of ``actor``, an average or kept copy of it) that takes raw
+        states and has the plain layout: the goal-offset feature and the normaliser folded
+        into its first layer."""
+        actor = copy.deepcopy(self.actor if actor is None else actor).cpu()
         if isinstance(actor.pre, GoalDelta):  # obs_norm is off then (config check)
             actor.body[0] = fold_goal_delta(actor.body[0])
             actor.pre = nn.Identity()

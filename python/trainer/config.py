@@ -26,7 +26,7 @@ LEGACY = {
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
     "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
-    "actor_ema": [], "export_ema": False,
+    "actor_ema": [], "export_ema": False, "validation_episodes": 0, "validation_seed": 54321,
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -230,6 +230,17 @@ class TrainConfig:
     assumes reachable goals, "Problem Formulation", Rewards): draws in seed order, skipping those where no PRM
     of up to 8,000 samples finds a path (trainer/evaluate.py). Off: the first
     ``eval_episodes`` draws, reachable or not (every run before session 6)."""
+    validation_episodes: int = 0
+    """Episodes of a validation set (ours; 0, the default, is off): a second fixed set, drawn
+    like the evaluation set but from :attr:`validation_seed`, on which the actor and each
+    :attr:`actor_ema` average also run at every evaluation (``val/...`` and
+    ``val_ema<rate>/...`` columns). The one with the highest validation success so far (the
+    later on ties) is the run's selected policy: exported as ``actor.safetensors`` and
+    recorded in ``policy.mcap`` at the end, its evaluation-set numbers in the ``select/...``
+    columns. The evaluation set never takes part in the choice, so its numbers for the
+    selected policy are unbiased; off, the policy is the final actor, as in the paper."""
+    validation_seed: int = 54321
+    """Seed of the validation set (must differ from :attr:`eval_seed`)."""
     checkpoint_every: int = 50
     """Write a checkpoint every this many epochs (and at the end)."""
     out: Path = Path("runs")
@@ -343,6 +354,12 @@ class TrainConfig:
         bad_rates = [r for r in self.actor_ema if not 0 < r <= 1]  # NaN fails the test too
         if bad_rates or len(set(self.actor_ema)) != len(self.actor_ema):
             raise ConfigError(f"actor_ema rates must be distinct and in (0, 1], got {list(self.actor_ema)}")
+        if self.validation_episodes < 0:
+            raise ConfigError(f"validation_episodes must be >= 0 (0 is off), got {self.validation_episodes}")
+        if self.validation_episodes and self.validation_seed == self.eval_seed:
+            raise ConfigError("validation_seed must differ from eval_seed: the evaluation set must not choose the policy")
+        if self.validation_episodes and self.export_ema:
+            raise ConfigError("export_ema and validation_episodes both choose the exported policy; pass one of them")
         if self.export_ema and not self.actor_ema:
             raise ConfigError("export_ema exports the first actor_ema average; pass --actor-ema RATE [RATE ...]")
 

@@ -66,9 +66,15 @@ def resolve(backend: str) -> str:
     return "openblas" if usable and cpu_vendor() == "AuthenticAMD" else "torch"
 
 
-def _blasable(a: torch.Tensor) -> torch.Tensor:
-    """``a`` if BLAS can read it as it lies (row- or column-major, any leading stride), else a copy."""
-    return a if a.stride(-1) == 1 or a.stride(-2) == 1 else a.contiguous()
+def _array(a: torch.Tensor) -> np.ndarray:
+    """A zero-copy numpy view of a float32 CPU tensor (of its data: parameters are read
+    through ``detach``), copied first only if BLAS cannot read it as it lies (neither
+    row- nor column-major)."""
+    if a.requires_grad:
+        a = a.detach()
+    if a.stride(-1) != 1 and a.stride(-2) != 1:
+        a = a.contiguous()
+    return a.numpy()
 
 
 MIN_SIDE = 32
@@ -77,15 +83,21 @@ one for the narrow products of an update (a layer of 1-3 outputs or 18-21 inputs
 slower at batch 256 on the AVX2 EPYC; at 64 and above it is the faster, BENCHMARKS.md
 "Session 16")."""
 
+F32 = torch.float32
+
 
 class Gemm:
     """``mm(a, b) = a @ b`` and ``linear(x, w, bias) = x @ w.T + bias`` on one backend
     (:data:`GEMM_BACKENDS`). Products that are not float32 2-D CPU tensors (bfloat16
-    layers, CUDA) or have a side below :data:`MIN_SIDE` always go through torch."""
+    layers, CUDA) or have a side below :data:`MIN_SIDE` always go through torch.
+
+    An update makes ~40-80 of these calls, so the checks are kept to plain attribute reads
+    (each costs microseconds beside a product of a few hundred)."""
 
     def __init__(self, backend: str = "torch", threads: int = 1) -> None:
         self.backend = resolve(backend)
-        if self.backend == "openblas":
+        self._np = self.backend == "openblas"
+        if self._np:
             # numpy's OpenBLAS starts one thread per core; the runs here are one thread each
             # (TrainConfig.threads), like torch's.
             try:
@@ -95,23 +107,24 @@ class Gemm:
             threadpool_limits(limits=threads, user_api="blas")
 
     def _numpy(self, a: torch.Tensor, b: torch.Tensor) -> bool:
-        return (
-            self.backend == "openblas" and a.dtype == torch.float32 and b.dtype == torch.float32
-            and a.device.type == "cpu" and b.device.type == "cpu" and a.dim() == 2 and b.dim() == 2
-            and min(a.shape[0], a.shape[1], b.shape[1]) >= MIN_SIDE
-        )
+        if not self._np or a.dtype is not F32 or b.dtype is not F32 or not (a.is_cpu and b.is_cpu) or a.dim() != 2 or b.dim() != 2:
+            return False
+        (m, k), n = a.shape, b.shape[1]
+        return m >= MIN_SIDE and k >= MIN_SIDE and n >= MIN_SIDE
 
     def mm(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         if not self._numpy(a, b):
             return a.mm(b)
         out = torch.empty(a.shape[0], b.shape[1])
-        np.matmul(_blasable(a).detach().numpy(), _blasable(b).detach().numpy(), out=out.numpy())
+        np.matmul(_array(a), _array(b), out=out.numpy())
         return out
 
     def linear(self, x: torch.Tensor, w: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
-        if not self._numpy(x, w):
+        # w.T is read in place (a column-major view in numpy; torch's .t() costs more here)
+        if not self._numpy(x, w) or w.shape[0] < MIN_SIDE:
             return torch.nn.functional.linear(x, w, bias)
-        out = self.mm(x, w.t())
+        out = torch.empty(x.shape[0], w.shape[0])
+        np.matmul(_array(x), _array(w).T, out=out.numpy())
         return out if bias is None else out.add_(bias)
 
 

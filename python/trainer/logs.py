@@ -18,8 +18,9 @@ def ema_prefix(rate: float) -> str:
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
-    """:data:`COLUMNS`, then the weight averages' evaluation columns the rows hold, atomically."""
-    extra = sorted({k for r in rows for k in r if k.startswith("eval_ema")})
+    """:data:`COLUMNS`, then the actor averages' and the validation set's columns the rows
+    hold (TrainConfig.actor_ema, validation_episodes), atomically."""
+    extra = sorted({k for r in rows for k in r if k.startswith(("eval_ema", "val", "select/"))})
     tmp = path.with_suffix(".tmp")
     with tmp.open("w", newline="") as f:
         w = csv.DictWriter(f, COLUMNS + extra, extrasaction="ignore")

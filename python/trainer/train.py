@@ -6,6 +6,7 @@ continues exactly as the unbroken run would."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import sys
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 
 import silp
 from trainer import checkpoint as ckpt_io
@@ -65,6 +67,12 @@ class Trainer:
             cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
             workspace_exit=cfg.workspace_exit,
         )
+        self.validator = None if not cfg.validation_episodes else Evaluator(
+            cfg.task, cfg.validation_episodes, cfg.validation_seed, cfg.max_steps, cfg.eval_radius,
+            reachable_only=cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit,
+        )
+        self.selected: dict | None = None
+        self.selected_actor: dict[str, torch.Tensor] | None = None
         self.epoch = 0
         self.env_steps = 0
         self.updates = 0
@@ -88,6 +96,9 @@ class Trainer:
             "np_rng": _rng_state(self.rng),
             "torch_rng": torch.get_rng_state(),
         }
+        if self.selected is not None:
+            state["selected"] = json.dumps(self.selected)
+            state["selected_actor"] = self.selected_actor
         ckpt_io.save_atomic(state, self.ckpt_path)
         self.last_good = self.ckpt_path
 
@@ -102,21 +113,49 @@ class Trainer:
             self.demos.load_state(ckpt_io.to_numpy(c["demos"]))
         _set_rng_state(self.rng, c["np_rng"])
         torch.set_rng_state(c["torch_rng"])
+        if "selected" in c:
+            self.selected, self.selected_actor = json.loads(c["selected"]), c["selected_actor"]
         self.last_good = self.ckpt_path
 
     # ---- one epoch ------------------------------------------------------------------------
-    def policy(self, explore: bool, ema: int | None = None):
-        """The actor's (or, with ``ema``, that weight average's) batched action function."""
-        return lambda obs: self.agent.act(obs, explore, self.rng, ema)
+    def policy(self, explore: bool, actor: nn.Module | None = None):
+        """The training actor's (or ``actor``'s, deterministic) batched action function."""
+        return lambda obs: self.agent.act(obs, explore, self.rng, actor)
 
-    def evaluate(self) -> dict[str, float]:
-        """The evaluation columns of a row: the actor's (``eval/...``) and each weight
-        average's (``eval_ema<rate>/...``, TrainConfig.actor_ema)."""
-        out = self.evaluator(self.policy(explore=False))
-        for i, rate in enumerate(self.cfg.actor_ema):
-            prefix = ema_prefix(rate)
-            out.update({prefix + k.removeprefix("eval/"): v for k, v in self.evaluator(self.policy(False, i)).items()})
+    def candidates(self) -> list[tuple[str, nn.Module | None]]:
+        """(column prefix, actor) of every policy an evaluation runs: the training actor
+        (``eval/``, actor None) and each TrainConfig.actor_ema average (``eval_ema<rate>/``)."""
+        return [("eval/", None), *((ema_prefix(r), e) for r, e in zip(self.cfg.actor_ema, self.agent.actor_emas))]
+
+    def evaluate(self) -> dict:
+        """The evaluation columns of a row: each candidate's on the evaluation set and, with a
+        validation set, on that (``val...`` columns); the validation set's best candidate so
+        far becomes the selected policy (TrainConfig.validation_episodes), whose
+        evaluation-set numbers fill the ``select/...`` columns."""
+        out: dict = {}
+        for prefix, actor in self.candidates():
+            res = self.evaluator(self.policy(False, actor))
+            out.update({prefix + k.removeprefix("eval/"): v for k, v in res.items()})
+            if self.validator is None:
+                continue
+            val = self.validator(self.policy(False, actor))["eval/success_rate"]
+            out["val" + prefix.removeprefix("eval")[:-1] + "/success_rate"] = val
+            if self.selected is None or val >= self.selected["val_success_rate"]:
+                name = prefix.removeprefix("eval_")[:-1] if actor is not None else "actor"
+                self.selected = {"epoch": self.epoch, "policy": name, "val_success_rate": val, **{k.removeprefix("eval/"): v for k, v in res.items()}}
+                src = self.agent.actor if actor is None else actor
+                self.selected_actor = {k: v.detach().clone() for k, v in src.state_dict().items()}
+        if self.selected is not None:
+            out.update({"select/" + k: v for k, v in self.selected.items()})
         return out
+
+    def selected_module(self) -> nn.Module | None:
+        """A copy of the actor holding the selected policy's weights (None without a validation set)."""
+        if self.selected_actor is None:
+            return None
+        m = copy.deepcopy(self.agent.actor).requires_grad_(False)
+        m.load_state_dict(self.selected_actor)
+        return m
 
     def behaviour_policy(self):
         """What collects this epoch's episodes: uniform random actions in the random phase,
@@ -215,6 +254,9 @@ class Trainer:
         (self.dir / "config.json").write_text(cfg.to_json())
         ev = self.evaluator
         eval_set = {"task": cfg.task, "seed": cfg.eval_seed, "reachable_only": cfg.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
+        if self.validator is not None:
+            vs = self.validator
+            eval_set["validation"] = {"seed": cfg.validation_seed, "draws": list(vs.draws), "skipped_unreachable": list(vs.skipped)}
         (self.dir / "eval_set.json").write_text(json.dumps(eval_set))
         manual = self.agent.manual
         changed = provenance.record(self.dir, self.epoch, gemm=manual.gemm.backend if manual is not None else "torch")
@@ -271,15 +313,17 @@ class Trainer:
         write_csv(self.dir / "metrics.csv", self.rows)
         if self.rows:
             plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")
-        ema = 0 if cfg.export_ema else None
+        policy = self.selected_module() if self.validator is not None else self.agent.actor_emas[0] if cfg.export_ema else None
         meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "epoch": self.epoch}
-        if ema is not None:
+        if cfg.export_ema:
             meta["actor_ema"] = cfg.actor_ema[0]
-        ckpt_io.export_actor(self.agent.export_actor(ema), self.dir / "actor.safetensors", meta)
+        if self.selected is not None:
+            meta["selected"] = {k: self.selected[k] for k in ("epoch", "policy", "val_success_rate")}
+        ckpt_io.export_actor(self.agent.export_actor(policy), self.dir / "actor.safetensors", meta)
         if cfg.mcap_episodes > 0:
             n = cfg.mcap_episodes
             silp.record_mcap(
-                str(self.dir / "policy.mcap"), self.policy(False, ema), task=cfg.task,
+                str(self.dir / "policy.mcap"), self.policy(False, policy), task=cfg.task,
                 episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.eval_radius,
                 workspace_exit=cfg.workspace_exit,
                 draws=list(reachable_draws(cfg.task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,

@@ -600,9 +600,9 @@ def test_actor_ema_is_the_polyak_average_of_the_actors_steps(algo):
     moved = [max((x - p).abs().max().item() for x, p in zip(e, plain.actor.parameters())) for e in expect]
     assert moved[1] > moved[0] > 1e-4  # the slower average lags the actor further
     obs = np.random.default_rng(2).uniform(-1, 1, (5, 15))
-    assert not np.allclose(agent.act(obs, False, rng, ema=1), agent.act(obs, False, rng))
+    assert not np.allclose(agent.act(obs, False, rng, agent.actor_emas[1]), agent.act(obs, False, rng))
     with pytest.raises(ValueError, match="deterministic"):
-        agent.act(obs, True, rng, ema=0)
+        agent.act(obs, True, rng, agent.actor_emas[0])
 
 
 def test_actor_ema_runs_train_as_without_and_export_the_average(tmp_path):
@@ -624,10 +624,49 @@ def test_actor_ema_runs_train_as_without_and_export_the_average(tmp_path):
     cfg, agent = load_agent(run)
     x = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (50, 15)), dtype=torch.float32)
     exported = load_actor(run / "actor.safetensors")
-    torch.testing.assert_close(exported(x), agent.export_actor(0)(x), atol=1e-6, rtol=0)
+    torch.testing.assert_close(exported(x), agent.export_actor(agent.actor_emas[0])(x), atol=1e-6, rtol=0)
     assert (exported(x) - agent.export_actor()(x)).abs().max() > 1e-4
     p = train(tmp_path / "ema", "--method", "silp", "--actor-ema", "0.5", "--resume", check=False)
     assert p.returncode != 0 and "actor_ema" in p.stderr
+
+
+def test_validation_set_selects_the_exported_policy(tmp_path):
+    """With a validation set, each row's ``select/...`` columns name the candidate (actor or
+    average) with the best validation success up to that row (the later on ties) and repeat
+    its evaluation-set numbers; the exported actor is that policy (evaluating it again gives
+    those numbers); the validation draws are not the evaluation draws; and a killed and
+    resumed run selects as the unbroken one."""
+    from trainer.checkpoint import load_actor
+    from trainer.evaluate import Evaluator
+
+    args = ["--method", "silp", "--actor-ema", "0.5", "0.05", "--validation-episodes", "8", "--epochs", "6"]
+    train(tmp_path / "full", *args)
+    train(tmp_path / "cut", *args[:-1], "4")
+    train(tmp_path / "cut", *args, "--resume")
+    run = tmp_path / "full" / "task2_sac_silp_s0"
+    rows = metrics(run)
+    assert [r["epoch"] for r in rows] == [r["epoch"] for r in metrics(tmp_path / "cut" / "task2_sac_silp_s0")] == ["2", "4", "6"]
+    for x, y in zip(rows, metrics(tmp_path / "cut" / "task2_sac_silp_s0")):
+        assert {k: v for k, v in x.items() if k.startswith(("val", "select/"))} == {k: v for k, v in y.items() if k.startswith(("val", "select/"))}
+    best = None
+    names = {"actor": ("val/", "eval/"), "ema0.5": ("val_ema0.5/", "eval_ema0.5/"), "ema0.05": ("val_ema0.05/", "eval_ema0.05/")}
+    for r in rows:
+        for name, (v, e) in names.items():  # the trainer's candidate order
+            if best is None or float(r[v + "success_rate"]) >= best[2]:
+                best = (r["epoch"], name, float(r[v + "success_rate"]), {k: r[e + k] for k in ("success_rate", "collision_rate", "episode_length")})
+        assert (r["select/epoch"], r["select/policy"], float(r["select/val_success_rate"])) == best[:3]
+        assert {k: r["select/" + k] for k in best[3]} == best[3]
+    cfg = json.loads((run / "config.json").read_text())
+    actor = load_actor(run / "actor.safetensors")
+    ev = Evaluator(2, cfg["eval_episodes"], cfg["eval_seed"], cfg["max_steps"], cfg["success_radius"], reachable_only=True)
+    again = ev(lambda o: actor(torch.as_tensor(o, dtype=torch.float32)).detach().numpy().astype(np.float64))
+    for k in ("success_rate", "collision_rate", "episode_length"):
+        assert again["eval/" + k] == pytest.approx(float(rows[-1]["select/" + k]))
+    sets = json.loads((run / "eval_set.json").read_text())
+    env = silp.Env(task=2, seed=0)
+    starts = lambda seed, draws: {tuple(np.round(env.reset(silp.split_seed(seed, k)), 9)) for k in draws}  # noqa: E731
+    assert not starts(sets["seed"], sets["draws"]) & starts(sets["validation"]["seed"], sets["validation"]["draws"])
+    assert len(sets["validation"]["draws"]) == 8
 
 
 def test_killed_and_resumed_run_matches_unbroken(tmp_path):
@@ -716,6 +755,10 @@ def test_config_validation():
             TrainConfig(actor_ema=rates).validate()
     with pytest.raises(ConfigError, match="--actor-ema"):
         TrainConfig(export_ema=True).validate()
+    with pytest.raises(ConfigError, match="validation_seed"):
+        TrainConfig(validation_episodes=10, validation_seed=12345).validate()
+    with pytest.raises(ConfigError, match="one of them"):
+        TrainConfig(validation_episodes=10, actor_ema=(0.01,), export_ema=True).validate()
     # A config.json from before a setting existed reads back as the run behaved then.
     old = json.loads(TrainConfig().to_json())
     del old["goal_delta"], old["n_step"]
