@@ -46,7 +46,7 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
             continue
         cfg = json.loads(cfg_path.read_text())
         with m.open(newline="") as f:
-            rows = [{k: float(v) if v not in ("", None) else float("nan") for k, v in r.items()} for r in csv.DictReader(f)]
+            rows = [{k: _cell(v) for k, v in r.items()} for r in csv.DictReader(f)]
         if rows:
             groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
             paths[(cfg["task"], cfg["algo"], cfg["method"])].append(m)
@@ -66,11 +66,55 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
 
 
 PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl", "gemm",
-           "matmul_precision"}
+           "matmul_precision", "actor_ema", "export_ema", "validation_episodes", "validation_seed"}
 """Config fields that may differ between the seeds of one table row. ``matmul_precision``
 is among them because it is chosen for the CPU at hand (bf16 only pays with native
 bfloat16, docs/DESIGN.md) and learned alike in session 5's paired timing run (REPRODUCTION.md);
-the tables still say which runs used which (``precisions``)."""
+the tables still say which runs used which (``precisions``). The actor averages and the
+validation set only add evaluations (training is that of a run without them); the
+:func:`policy_table` covers the runs that have them."""
+
+
+def _cell(v: str | None) -> float | str:
+    """A metrics.csv cell: a number, NaN where empty, or the text (``select/policy``)."""
+    if v in ("", None):
+        return float("nan")
+    try:
+        return float(v)
+    except ValueError:
+        return v
+
+
+POLICY_PREFIXES = ("eval_ema", "select/")
+"""Column prefixes of the policies beside the training actor: its weight averages
+(TrainConfig.actor_ema) and the validation-selected policy (validation_episodes)."""
+
+
+def policy_table(groups) -> str:
+    """Per (task, algo, method) and per policy that every one of its seeds evaluated (the
+    training actor, each actor average, the validation-selected policy): the final success,
+    mean ± std over those seeds, and the mean of the last five evaluations. Empty when no run
+    has anything but the actor."""
+    lines = [
+        "| task | method | policy | seeds | final success (%) | last 5 evals (%) |",
+        "|---|---|---|---:|---:|---:|",
+    ]
+    for (task, algo, method), runs in sorted(groups.items()):
+        prefixes = sorted({k.removesuffix("success_rate") for _, r in runs for k in r[-1] if k.startswith(POLICY_PREFIXES) and k.endswith("/success_rate")})
+        if not prefixes:
+            continue
+        for prefix in ["eval/", *prefixes]:
+            have = [r for _, r in runs if prefix + "success_rate" in r[-1]]
+            sr = np.array([100 * r[-1][prefix + "success_rate"] for r in have])
+            last5 = np.mean([[100 * x[prefix + "success_rate"] for x in r[-5:]] for r in have])
+            name = {"eval/": "actor", "select/": "validation-selected"}.get(prefix, "average, rate " + prefix.removeprefix("eval_ema").rstrip("/"))
+            std = f" ± {sr.std():.1f}" if len(sr) > 1 else ""
+            lines.append(f"| {task} | {algo.upper()}-{method} | {name} | {len(have)} | {sr.mean():.1f}{std} | {last5:.1f} |")
+    if len(lines) == 2:
+        return ""
+    lines += ["", "Policies beside the training actor (TrainConfig.actor_ema, validation_episodes), over the seeds that "
+              "evaluated each; the validation-selected policy's last 5 are those of the running selection at each evaluation."]
+    return "\n".join(lines)
 
 
 def _differing_settings(cfgs: list[dict]) -> list[str]:
@@ -329,7 +373,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"silp-train report: no runs (metrics.csv + config.json) under {a.runs}", file=sys.stderr)
         return 1
     out.mkdir(parents=True, exist_ok=True)
-    (out / "table.md").write_text(table(groups, a.reach) + "\n")
+    policies = policy_table(groups)
+    (out / "table.md").write_text(table(groups, a.reach) + "\n" + (f"\n{policies}\n" if policies else ""))
     rows = table1_rows(groups, a.reach)
     md = table1_markdown(rows, groups)
     (out / "table1.md").write_text(md + "\n")

@@ -667,6 +667,15 @@ def test_validation_set_selects_the_exported_policy(tmp_path):
     starts = lambda seed, draws: {tuple(np.round(env.reset(silp.split_seed(seed, k)), 9)) for k in draws}  # noqa: E731
     assert not starts(sets["seed"], sets["draws"]) & starts(sets["validation"]["seed"], sets["validation"]["draws"])
     assert len(sets["validation"]["draws"]) == 8
+    # the report's policy table lists each of them (runs without averages still aggregate with these)
+    train(tmp_path / "full", "--method", "silp", "--seed", "1", "--epochs", "6")
+    p = subprocess.run([sys.executable, "-m", "trainer.report", str(tmp_path / "full"), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    table = (tmp_path / "rep" / "table.md").read_text()
+    for name, prefix in (("actor", "eval/"), ("average, rate 0.5", "eval_ema0.5/"), ("validation-selected", "select/")):
+        n = 2 if prefix == "eval/" else 1
+        finals = [100 * float(rows[-1][prefix + "success_rate"])] + ([100 * float(metrics(tmp_path / "full" / "task2_sac_silp_s1")[-1]["eval/success_rate"])] if n == 2 else [])
+        assert f"| 2 | SAC-silp | {name} | {n} | {np.mean(finals):.1f}" in table, table
 
 
 def test_killed_and_resumed_run_matches_unbroken(tmp_path):
