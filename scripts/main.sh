@@ -4,6 +4,9 @@
 # rollouts in runs/main/task2_sac_silp_s0/. Resumable: run it again to continue a
 # run that was cut off. Budget: EPOCHS (default 300 of the paper's 1000; each epoch is 10
 # episodes and 64 updates), e.g. `EPOCHS=1000 ./scripts/main.sh` for the paper's protocol.
+# The exported policy is a running average of the actor's weights (--actor-ema 0.0002
+# --export-ema, ours; training is the paper's): at epoch 300 it evaluated at 92 % over four
+# seeds against 84 % for the actor itself (REPRODUCTION.md session 17); curves.png has both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/silp/target}"
@@ -11,7 +14,7 @@ EPOCHS="${EPOCHS:-300}"
 scripts/setup.sh
 run=runs/main/task2_sac_silp_s0
 .venv/bin/silp-train --task 2 --algo sac --method silp --seed 0 --epochs "$EPOCHS" \
-  --out runs/main --resume --mcap-episodes 10
+  --out runs/main --resume --mcap-episodes 10 --actor-ema 0.0002 --export-ema
 .venv/bin/silp-eval --policy "$run/actor.safetensors" --task 2 --episodes 100
 echo "learning curve: $run/curves.png"
 echo "policy:         $run/actor.safetensors"

@@ -296,7 +296,10 @@ class Trainer:
                     tb.log(row, self.epoch)
                     write_csv(self.dir / "metrics.csv", self.rows)
                     if bar is not None:
-                        bar.set_postfix(success=f"{row['eval/success_rate']:.2f}", steps_s=f"{self.env_steps / max(self.wall, 1e-9):.0f}")
+                        post = {"success": f"{row['eval/success_rate']:.2f}"}
+                        if cfg.actor_ema:  # the first average's, which --export-ema exports
+                            post["average"] = f"{row[ema_prefix(cfg.actor_ema[0]) + 'success_rate']:.2f}"
+                        bar.set_postfix(**post, steps_s=f"{self.env_steps / max(self.wall, 1e-9):.0f}")
                 if self.epoch % cfg.checkpoint_every == 0 or self.epoch == cfg.epochs:
                     self.save()
                 if bar is not None:
