@@ -12,6 +12,17 @@ COLUMNS = [
 ]
 
 
+def read_cell(v: str | None) -> float | str:
+    """A metrics.csv cell as written by :func:`write_csv`: a number, NaN where empty, or the
+    text of a text column (``select/policy``)."""
+    if v in ("", None):
+        return float("nan")
+    try:
+        return float(v)
+    except ValueError:
+        return v
+
+
 def ema_prefix(rate: float) -> str:
     """The column prefix of an actor weight average's evaluation (TrainConfig.actor_ema), e.g. ``eval_ema0.001/``."""
     return f"eval_ema{rate:g}/"

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from trainer.config import LEGACY
+from trainer.logs import read_cell
 from trainer.paper import TABLE_I
 
 METHOD_LABEL = {"baseline": "baseline", "her": "HER", "silp": "SILP", "bc": "BC"}
@@ -46,7 +47,7 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
             continue
         cfg = json.loads(cfg_path.read_text())
         with m.open(newline="") as f:
-            rows = [{k: _cell(v) for k, v in r.items()} for r in csv.DictReader(f)]
+            rows = [{k: read_cell(v) for k, v in r.items()} for r in csv.DictReader(f)]
         if rows:
             groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
             paths[(cfg["task"], cfg["algo"], cfg["method"])].append(m)
@@ -73,16 +74,6 @@ bfloat16, docs/DESIGN.md) and learned alike in session 5's paired timing run (RE
 the tables still say which runs used which (``precisions``). The actor averages and the
 validation set only add evaluations (training is that of a run without them); the
 :func:`policy_table` covers the runs that have them."""
-
-
-def _cell(v: str | None) -> float | str:
-    """A metrics.csv cell: a number, NaN where empty, or the text (``select/policy``)."""
-    if v in ("", None):
-        return float("nan")
-    try:
-        return float(v)
-    except ValueError:
-        return v
 
 
 POLICY_PREFIXES = ("eval_ema", "select/")

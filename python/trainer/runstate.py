@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from trainer.config import TrainConfig
+from trainer.logs import read_cell
 
 START, RESUME, FINISHED, CONFLICT = "start", "resume", "finished", "conflict"
 
@@ -49,18 +50,20 @@ def actor_epoch(path: Path) -> int | None:
 
 
 def last_row(metrics: Path) -> dict:
-    """The last row of a metrics.csv as floats (NaN for empty cells); {} when missing, empty or malformed."""
+    """The last row of a metrics.csv (numbers as floats, NaN for empty cells, text columns as
+    text: :func:`trainer.logs.read_cell`); {} when missing, empty or malformed."""
     try:
         with metrics.open(newline="") as f:
             rows = list(csv.DictReader(f))
-        return {k: float(v) if v else float("nan") for k, v in rows[-1].items()} if rows else {}
+        return {k: read_cell(v) for k, v in rows[-1].items()} if rows else {}
     except (OSError, ValueError, TypeError):
         return {}
 
 
 def last_epoch(metrics: Path) -> int:
-    """Epoch of the last row of a metrics.csv (0 when missing or empty)."""
-    return int(last_row(metrics).get("epoch", 0))
+    """Epoch of the last row of a metrics.csv (0 when missing, empty or not a number)."""
+    epoch = last_row(metrics).get("epoch", 0)
+    return int(epoch) if isinstance(epoch, float) and epoch == epoch else 0
 
 
 def identity_diff(a: dict, b: dict) -> list[str]:

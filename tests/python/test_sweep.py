@@ -89,6 +89,19 @@ def test_second_sweep_trains_nothing(local_sweep):
     assert time.time() - t0 < 30  # no torch import, no training
 
 
+def test_sweep_finishes_runs_with_a_validation_set(tmp_path):
+    """A run with actor averages and a validation set (text column ``select/policy`` in its
+    metrics) is reported finished, and a second sweep skips it."""
+    args = ["--tasks", "2", "--algos", "sac", "--methods", "silp", "--seeds", "1", "--jobs", "1", *TINY,
+            "--actor-ema", "0.5", "--validation-episodes", "4"]
+    p = sweep(tmp_path, *args)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert status(tmp_path)["task2_sac_silp_s0"]["state"] == "finished"
+    assert rows(tmp_path / "task2_sac_silp_s0")[-1]["select/policy"] in ("actor", "ema0.5")
+    p = sweep(tmp_path, *args)
+    assert p.returncode == 0 and "skipped (already finished at epoch 2)" in p.stdout, p.stdout + p.stderr
+
+
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed (pip install 'silp[ray]')")
 def test_ray_backend_finishes_the_same_runs(local_sweep, tmp_path):
     # Ray runs in the sweep's own process (a subprocess here), so none of its warnings reach pytest.
