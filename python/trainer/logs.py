@@ -52,7 +52,7 @@ def plot_curves(rows: list[dict], path: Path, title: str) -> None:
     a.plot(ep, [100 * r["eval/success_rate"] for r in rows], color="tab:red", label="actor")
     emas = sorted({k for r in rows for k in r if k.startswith("eval_ema") and k.endswith("/success_rate")})
     for k in emas:
-        a.plot(ep, [100 * r.get(k, float("nan")) for r in rows], label=k.split("/")[0].removeprefix("eval_") + " average", alpha=0.8)
+        a.plot(ep, [100 * r.get(k, float("nan")) for r in rows], label="average, rate " + k.split("/")[0].removeprefix("eval_ema"), alpha=0.8)
     if emas:
         a.legend(loc="lower right", fontsize=8)
     a.set(xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100), title=title)
