@@ -5,8 +5,9 @@
 # run that was cut off. Budget: EPOCHS (default 300 of the paper's 1000; each epoch is 10
 # episodes and 64 updates), e.g. `EPOCHS=1000 ./scripts/main.sh` for the paper's protocol.
 # The exported policy is a running average of the actor's weights (--actor-ema 0.0002
-# --export-ema, ours; training is the paper's): at epoch 300 it evaluated at 92 % over four
-# seeds against 84 % for the actor itself (REPRODUCTION.md session 17); curves.png has both.
+# --export-ema, ours; training is unchanged by it): with these settings at epoch 300 it
+# evaluated at 87 and 87 % against the actor's 81 and 75 % (seeds 0 and 1,
+# REPRODUCTION.md session 17); curves.png has both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/silp/target}"
