@@ -28,8 +28,7 @@ def main() -> None:
     if rate not in cfg.actor_ema:
         sys.exit(f"{a.run} has no average of rate {rate}; it keeps {list(cfg.actor_ema)}")
     i = cfg.actor_ema.index(rate)
-    meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "actor_ema": rate}
-    ckpt_io.export_actor(agent.export_actor(agent.actor_emas[i]), a.out, meta)
+    ckpt_io.export_actor(agent.export_actor(agent.actor_emas[i]), a.out, ckpt_io.actor_meta(cfg, actor_ema=rate))
     print(f"wrote {a.out} (average of rate {rate} from {a.run})")
 
 

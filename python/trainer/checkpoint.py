@@ -61,6 +61,14 @@ def load(path: Path, identity: dict) -> dict:
     return ckpt
 
 
+def actor_meta(cfg, **extra) -> dict:
+    """The safetensors metadata of an exported actor of ``cfg``'s run (what :func:`load_actor`
+    needs to rebuild it), plus ``extra`` (e.g. ``epoch``)."""
+    from trainer.replay import ACT, OBS
+
+    return {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": OBS, "act_dim": ACT, **extra}
+
+
 def export_actor(actor: torch.nn.Module, path: Path, meta: dict) -> None:
     """Writes the actor's weights as safetensors with the architecture in the metadata."""
     tensors = {k: v.detach().cpu().contiguous() for k, v in actor.state_dict().items()}

@@ -317,7 +317,7 @@ class Trainer:
         if self.rows:
             plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")
         policy = self.selected_module() if self.validator is not None else self.agent.actor_emas[0] if cfg.export_ema else None
-        meta = {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": 15, "act_dim": 3, "epoch": self.epoch}
+        meta = ckpt_io.actor_meta(cfg, epoch=self.epoch)
         if cfg.export_ema:
             meta["actor_ema"] = cfg.actor_ema[0]
         if self.selected is not None:
