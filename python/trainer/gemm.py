@@ -15,10 +15,17 @@ It gives other float rounding than MKL (different summation order): a run's resu
 depend on its backend as they do on its CPU, and one backend on one machine is
 deterministic (OpenBLAS at one thread).
 
-``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is AMD's (Intel's are
-MKL's own target, and neither they nor other CPUs were measured against OpenBLAS here) and
-threadpoolctl (which holds OpenBLAS to the run's threads) is installed, ``torch``
-otherwise; :func:`resolve` says which.
+The gain is the CPU's, not the vendor's. On a Zen 1 EPYC (family 23, model 1; session 18)
+the same OpenBLAS build (it runs its Haswell kernels on both cores, so the two give
+bit-identical runs) multiplies those products at 9.5 GFLOP/s against MKL's 33-34: 3.5x
+slower, and the whole update with it about 2x slower (BENCHMARKS.md "Session 18").
+
+``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is an AMD core of the
+Zen 2 generation or later (family 23 from model 0x30, or family 25 and up: Zen 2 was
+measured, later ones have its full-width vector units but were not measured; Intel's are
+MKL's own target and were not measured against OpenBLAS here) and threadpoolctl (which
+holds OpenBLAS to the run's threads) is installed, ``torch`` otherwise; :func:`resolve`
+says which.
 """
 
 from __future__ import annotations
@@ -33,16 +40,33 @@ from trainer.config import GEMM_BACKENDS
 
 
 @cache
-def cpu_vendor() -> str:
-    """The ``vendor_id`` of /proc/cpuinfo (e.g. ``AuthenticAMD``, ``GenuineIntel``), or ``""``."""
+def cpu_id() -> tuple[str, int, int]:
+    """``(vendor_id, cpu family, model)`` of the first processor in /proc/cpuinfo (e.g.
+    ``("AuthenticAMD", 23, 49)``); ``""`` and ``-1`` for what cannot be read."""
+    fields: dict[str, str] = {}
     try:
         with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
             for line in f:
-                if line.startswith("vendor_id"):
-                    return line.split(":", 1)[1].strip()
+                if not line.strip():
+                    break  # the end of the first processor's block
+                key, _, value = line.partition(":")
+                fields.setdefault(key.strip(), value.strip())
     except OSError:
         pass
-    return ""
+
+    def number(key: str) -> int:
+        try:
+            return int(fields.get(key, ""))
+        except ValueError:
+            return -1
+
+    return fields.get("vendor_id", ""), number("cpu family"), number("model")
+
+
+def openblas_is_faster(vendor: str, family: int, model: int) -> bool:
+    """Whether ``auto`` prefers numpy's OpenBLAS on this CPU: an AMD core of the Zen 2
+    generation or later (the module doc says which were measured)."""
+    return vendor == "AuthenticAMD" and (family > 23 or (family == 23 and model >= 0x30))
 
 
 @cache
@@ -63,7 +87,7 @@ def resolve(backend: str) -> str:
     if backend != "auto":
         return backend
     usable = "openblas" in numpy_blas() and importlib.util.find_spec("threadpoolctl") is not None
-    return "openblas" if usable and cpu_vendor() == "AuthenticAMD" else "torch"
+    return "openblas" if usable and openblas_is_faster(*cpu_id()) else "torch"
 
 
 def _array(a: torch.Tensor) -> np.ndarray:

@@ -65,17 +65,43 @@ def test_openblas_runs_on_the_configured_threads():
     assert blas and all(i["num_threads"] == 1 for i in blas)
 
 
-def test_auto_resolves_by_cpu_vendor_and_numpy_blas(monkeypatch):
+def test_auto_resolves_by_cpu_generation_and_numpy_blas(monkeypatch):
     monkeypatch.setattr(gemm, "numpy_blas", lambda: "scipy-openblas")
-    monkeypatch.setattr(gemm, "cpu_vendor", lambda: "AuthenticAMD")
-    assert resolve("auto") == "openblas"
-    for other in ("GenuineIntel", "", "ARM"):
-        monkeypatch.setattr(gemm, "cpu_vendor", lambda v=other: v)
-        assert resolve("auto") == "torch"
-    monkeypatch.setattr(gemm, "cpu_vendor", lambda: "AuthenticAMD")
+    # Zen 2 (EPYC Rome, family 23 model 49), Zen 3/4 (family 25), Zen 5 (family 26)
+    for cpu in (("AuthenticAMD", 23, 49), ("AuthenticAMD", 23, 0x30), ("AuthenticAMD", 25, 1), ("AuthenticAMD", 26, 2)):
+        monkeypatch.setattr(gemm, "cpu_id", lambda c=cpu: c)
+        assert resolve("auto") == "openblas", cpu
+    # Zen 1 / Zen+ (family 23 below model 0x30: 3.5x slower there), older AMD, other vendors, unreadable
+    for cpu in (("AuthenticAMD", 23, 1), ("AuthenticAMD", 23, 0x2F), ("AuthenticAMD", 21, 2), ("GenuineIntel", 6, 85),
+                ("", -1, -1), ("ARM", -1, -1), ("AuthenticAMD", -1, -1)):
+        monkeypatch.setattr(gemm, "cpu_id", lambda c=cpu: c)
+        assert resolve("auto") == "torch", cpu
+    monkeypatch.setattr(gemm, "cpu_id", lambda: ("AuthenticAMD", 23, 49))
     monkeypatch.setattr(gemm, "numpy_blas", lambda: "accelerate")
     assert resolve("auto") == "torch"
     assert resolve("torch") == "torch" and resolve("openblas") == "openblas"
+
+
+def test_cpu_id_reads_the_first_processor(monkeypatch, tmp_path):
+    info = tmp_path / "cpuinfo"
+    info.write_text(
+        "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 23\nmodel\t\t: 49\nmodel name\t: AMD EPYC\n\n"
+        "processor\t: 1\nvendor_id\t: GenuineIntel\ncpu family\t: 6\nmodel\t\t: 85\n"
+    )
+    real_open = open
+
+    def fake_open(path, *a, **k):
+        return real_open(info if path == "/proc/cpuinfo" else path, *a, **k)
+
+    monkeypatch.setattr("builtins.open", fake_open)
+    gemm.cpu_id.cache_clear()
+    try:
+        assert gemm.cpu_id() == ("AuthenticAMD", 23, 49)
+        info.write_text("vendor_id\t: AuthenticAMD\ncpu family\t: ?\n")
+        gemm.cpu_id.cache_clear()
+        assert gemm.cpu_id() == ("AuthenticAMD", -1, -1)
+    finally:
+        gemm.cpu_id.cache_clear()
 
 
 def test_unknown_backend_names_the_valid_ones():
@@ -88,6 +114,7 @@ def test_unknown_backend_names_the_valid_ones():
 
 
 @pytest.mark.skipif(not __import__("os").path.exists("/proc/cpuinfo"), reason="reads /proc/cpuinfo")
-def test_this_machines_numpy_blas_and_vendor_are_read():
+def test_this_machines_numpy_blas_and_cpu_are_read():
     assert gemm.numpy_blas() != ""
-    assert gemm.cpu_vendor() != ""
+    vendor, family, model = gemm.cpu_id()
+    assert vendor != "" and family >= 0 and model >= 0
