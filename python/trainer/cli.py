@@ -42,7 +42,7 @@ def train_main(argv: list[str] | None = None) -> int:
         return 2
     d = cfg.run_dir
     keys = ["epoch", "env_steps", "updates", "wall_s", "eval/success_rate"] + [
-        k for k in last if k.startswith(("eval_ema", "select/")) and k.endswith(("/success_rate", "/epoch", "/policy"))
+        k for k in last if k.startswith(("eval_ema", "select/", "test")) and k.endswith(("/success_rate", "/epoch", "/policy"))
     ]
     print(json.dumps({k: last.get(k) for k in keys}))
     print(f"run folder: {d}  (metrics.csv, curves.png, actor.safetensors, checkpoint.pt{', policy.mcap' if cfg.mcap_episodes else ''})")

@@ -241,6 +241,16 @@ class TrainConfig:
     selected policy are unbiased; off, the policy is the final actor, as in the paper."""
     validation_seed: int = 54321
     """Seed of the validation set (must differ from :attr:`eval_seed`)."""
+    test_episodes: int = 0
+    """Episodes of a final test set (0, the default, is off), drawn like the evaluation set
+    but from :attr:`test_seed`: after the last epoch the actor, each :attr:`actor_ema`
+    average and the selected policy run on it once, into the last row's ``test/...``,
+    ``test_ema<rate>/...`` and ``test_select/...`` columns (and its draws into
+    ``eval_set.json``). A larger, untouched sample for the final number: the journal
+    extension tests on 1K episodes (docs/DESIGN.md §1); the 100-episode evaluation set
+    measures a success rate to about ±2 points."""
+    test_seed: int = 2021
+    """Seed of the test set (must differ from :attr:`eval_seed` and :attr:`validation_seed`)."""
     checkpoint_every: int = 50
     """Write a checkpoint every this many epochs (and at the end)."""
     out: Path = Path("runs")
@@ -358,6 +368,10 @@ class TrainConfig:
             raise ConfigError(f"validation_episodes must be >= 0 (0 is off), got {self.validation_episodes}")
         if self.validation_episodes and self.validation_seed == self.eval_seed:
             raise ConfigError("validation_seed must differ from eval_seed: the evaluation set must not choose the policy")
+        if self.test_episodes < 0:
+            raise ConfigError(f"test_episodes must be >= 0 (0 is off), got {self.test_episodes}")
+        if self.test_episodes and (self.test_seed == self.eval_seed or (self.validation_episodes and self.test_seed == self.validation_seed)):
+            raise ConfigError("test_seed must differ from eval_seed and validation_seed: the test set is a sample of its own")
         if self.validation_episodes and self.export_ema:
             raise ConfigError("export_ema and validation_episodes both choose the exported policy; pass one of them")
         if self.export_ema and not self.actor_ema:
@@ -379,7 +393,8 @@ class TrainConfig:
 
     def identity(self) -> dict:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
-        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every", "update_impl", "gemm"}
+        skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every", "update_impl", "gemm",
+                "test_episodes", "test_seed"}
         d = json.loads(self.to_json())
         return {k: v for k, v in d.items() if k not in skip}
 

@@ -29,9 +29,10 @@ def ema_prefix(rate: float) -> str:
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
-    """:data:`COLUMNS`, then the actor averages' and the validation set's columns the rows
-    hold (TrainConfig.actor_ema, validation_episodes), atomically."""
-    extra = sorted({k for r in rows for k in r if k.startswith(("eval_ema", "val", "select/"))})
+    """:data:`COLUMNS`, then the actor averages', the validation set's and the test set's
+    columns the rows hold (TrainConfig.actor_ema, validation_episodes, test_episodes),
+    atomically."""
+    extra = sorted({k for r in rows for k in r if k.startswith(("eval_ema", "val", "select/", "test"))})
     tmp = path.with_suffix(".tmp")
     with tmp.open("w", newline="") as f:
         w = csv.DictWriter(f, COLUMNS + extra, extrasaction="ignore")

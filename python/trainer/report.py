@@ -67,13 +67,13 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
 
 
 PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress", "mcap_episodes", "checkpoint_every", "bc_policies", "update_impl", "gemm",
-           "matmul_precision", "actor_ema", "export_ema", "validation_episodes", "validation_seed"}
+           "matmul_precision", "actor_ema", "export_ema", "validation_episodes", "validation_seed", "test_episodes", "test_seed"}
 """Config fields that may differ between the seeds of one table row. ``matmul_precision``
 is among them because it is chosen for the CPU at hand (bf16 only pays with native
 bfloat16, docs/DESIGN.md) and learned alike in session 5's paired timing run (REPRODUCTION.md);
-the tables still say which runs used which (``precisions``). The actor averages and the
-validation set only add evaluations (training is that of a run without them); the
-:func:`policy_table` covers the runs that have them."""
+the tables still say which runs used which (``precisions``). The actor averages, the
+validation set and the test set only add evaluations (training is that of a run without
+them); the :func:`policy_table` covers the runs that have them."""
 
 
 POLICY_PREFIXES = ("eval_ema", "select/")
@@ -81,30 +81,55 @@ POLICY_PREFIXES = ("eval_ema", "select/")
 (TrainConfig.actor_ema) and the validation-selected policy (validation_episodes)."""
 
 
+def test_prefix(prefix: str) -> str:
+    """The test-set column prefix (TrainConfig.test_episodes) of a policy's evaluation prefix:
+    ``eval/`` -> ``test/``, ``eval_ema0.001/`` -> ``test_ema0.001/``, ``select/`` -> ``test_select/``."""
+    return "test_select/" if prefix == "select/" else "test" + prefix.removeprefix("eval")
+
+
+def _test_cell(runs, prefix: str) -> str:
+    """Mean ± std of a policy's test-set success over the runs, "–" unless every run tested
+    it on the same set."""
+    key = test_prefix(prefix) + "success_rate"
+    sets = {(cfg.get("test_episodes", 0), cfg.get("test_seed")) for cfg, _ in runs}
+    vals = [r[-1].get(key, float("nan")) for _, r in runs]
+    if len(sets) != 1 or not all(isinstance(v, float) and np.isfinite(v) for v in vals):
+        return "–"
+    sr = 100 * np.array(vals)
+    return f"{sr.mean():.1f}" + (f" ± {sr.std():.1f}" if len(sr) > 1 else "")
+
+
 def policy_table(groups) -> str:
     """Per (task, algo, method) and per policy that every one of its seeds evaluated (the
     training actor, each actor average, the validation-selected policy): the final success,
-    mean ± std over those seeds, and the mean of the last five evaluations. Empty when no run
-    has anything but the actor."""
+    mean ± std over those seeds, the mean of the last five evaluations and, where every seed
+    ran the test set, the test success. Empty when no run has anything but the actor and no
+    test set."""
     lines = [
-        "| task | method | policy | seeds | final success (%) | last 5 evals (%) |",
-        "|---|---|---|---:|---:|---:|",
+        "| task | method | policy | seeds | final success (%) | last 5 evals (%) | test set (%) |",
+        "|---|---|---|---:|---:|---:|---:|",
     ]
+    tested = False
     for (task, algo, method), runs in sorted(groups.items()):
         prefixes = sorted({k.removesuffix("success_rate") for _, r in runs for k in r[-1] if k.startswith(POLICY_PREFIXES) and k.endswith("/success_rate")})
-        if not prefixes:
+        if not prefixes and _test_cell(runs, "eval/") == "–":
             continue
         for prefix in ["eval/", *prefixes]:
-            have = [r for _, r in runs if prefix + "success_rate" in r[-1]]
-            sr = np.array([100 * r[-1][prefix + "success_rate"] for r in have])
-            last5 = np.mean([[100 * x[prefix + "success_rate"] for x in r[-5:]] for r in have])
+            have = [(c, r) for c, r in runs if prefix + "success_rate" in r[-1]]
+            sr = np.array([100 * r[-1][prefix + "success_rate"] for _, r in have])
+            last5 = np.mean([[100 * x[prefix + "success_rate"] for x in r[-5:]] for _, r in have])
             name = {"eval/": "actor", "select/": "validation-selected"}.get(prefix, "average, rate " + prefix.removeprefix("eval_ema").rstrip("/"))
             std = f" ± {sr.std():.1f}" if len(sr) > 1 else ""
-            lines.append(f"| {task} | {algo.upper()}-{method} | {name} | {len(have)} | {sr.mean():.1f}{std} | {last5:.1f} |")
+            test = _test_cell(have, prefix)
+            tested = tested or test != "–"
+            lines.append(f"| {task} | {algo.upper()}-{method} | {name} | {len(have)} | {sr.mean():.1f}{std} | {last5:.1f} | {test} |")
     if len(lines) == 2:
         return ""
     lines += ["", "Policies beside the training actor (TrainConfig.actor_ema, validation_episodes), over the seeds that "
               "evaluated each; the validation-selected policy's last 5 are those of the running selection at each evaluation."]
+    if tested:
+        lines.append("Test set: the final policies once on TrainConfig.test_episodes episodes of their own seed (test_seed), "
+                     "after the last epoch.")
     return "\n".join(lines)
 
 

@@ -311,8 +311,32 @@ class Trainer:
         self.finish()
         return self.rows[-1] if self.rows else {}
 
+    def test(self) -> None:
+        """Every policy once on the test set (TrainConfig.test_episodes): the actor
+        (``test/``), each average (``test_ema<rate>/``) and the selected policy
+        (``test_select/``), into the last row; the set's draws into ``eval_set.json``.
+        Deterministic policies on fixed draws, so a rerun (``--resume`` of a finished run)
+        writes the same numbers."""
+        cfg = self.cfg
+        ev = Evaluator(
+            cfg.task, cfg.test_episodes, cfg.test_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
+            workspace_exit=cfg.workspace_exit,
+        )
+        policies = [("test" + prefix.removeprefix("eval"), actor) for prefix, actor in self.candidates()]
+        if self.selected_actor is not None:
+            policies.append(("test_select/", self.selected_module()))
+        row = self.rows[-1]
+        for prefix, actor in policies:
+            row.update({prefix + k.removeprefix("eval/"): v for k, v in ev(self.policy(False, actor)).items()})
+        path = self.dir / "eval_set.json"
+        eval_set = json.loads(path.read_text())
+        eval_set["test"] = {"seed": cfg.test_seed, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
+        path.write_text(json.dumps(eval_set))
+
     def finish(self) -> None:
         cfg = self.cfg
+        if cfg.test_episodes and self.rows:
+            self.test()
         write_csv(self.dir / "metrics.csv", self.rows)
         if self.rows:
             plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")

@@ -678,6 +678,44 @@ def test_validation_set_selects_the_exported_policy(tmp_path):
         assert f"| 2 | SAC-silp | {name} | {n} | {np.mean(finals):.1f}" in table, table
 
 
+def test_test_set_runs_every_final_policy_once(tmp_path):
+    """``--test-episodes``: after the last epoch the actor, each average and the selected
+    policy run once on a test set of their own seed; the numbers land in the last row only,
+    re-evaluating the exported (selected) actor with silp-eval on that set reproduces its
+    own, the draws are in eval_set.json and disjoint from the other two sets, a killed and
+    resumed run tests as the unbroken one, and the report's policy table shows them."""
+    args = ["--method", "silp", "--actor-ema", "0.5", "--validation-episodes", "8", "--test-episodes", "12", "--epochs", "4"]
+    p = train(tmp_path / "full", *args)
+    train(tmp_path / "cut", *args[:-1], "2")
+    train(tmp_path / "cut", *args, "--resume")
+    run = tmp_path / "full" / "task2_sac_silp_s0"
+    rows, cut = metrics(run), metrics(tmp_path / "cut" / "task2_sac_silp_s0")
+    prefixes = ("test/", "test_ema0.5/", "test_select/")
+    keys = [p + k for p in prefixes for k in ("success_rate", "collision_rate", "collisions_per_episode", "episode_length")]
+    assert all(rows[-1][k] != "" for k in keys) and all(rows[0][k] == "" for k in keys)
+    assert {k: rows[-1][k] for k in keys} == {k: cut[-1][k] for k in keys}
+    assert json.loads(p.stdout.splitlines()[-2])["test_select/success_rate"] == float(rows[-1]["test_select/success_rate"])
+    sets = json.loads((run / "eval_set.json").read_text())
+    assert sets["test"]["seed"] == 2021 and len(sets["test"]["draws"]) == 12
+    env = silp.Env(task=2, seed=0)
+    starts = lambda seed, draws: {tuple(np.round(env.reset(silp.split_seed(seed, k)), 9)) for k in draws}  # noqa: E731
+    test = starts(2021, sets["test"]["draws"])
+    assert not test & starts(sets["seed"], sets["draws"]) and not test & starts(sets["validation"]["seed"], sets["validation"]["draws"])
+    ev = subprocess.run(
+        [sys.executable, "-c", "from trainer.cli import eval_main; import sys; sys.exit(eval_main(sys.argv[1:]))",
+         "--policy", str(run / "actor.safetensors"), "--task", "2", "--episodes", "12", "--seed", "2021", "--max-steps", "20"],
+        capture_output=True, text=True,
+    )
+    assert ev.returncode == 0, ev.stderr
+    again = json.loads(ev.stdout.splitlines()[0])
+    for k in ("success_rate", "collision_rate", "episode_length"):
+        assert again["eval/" + k] == pytest.approx(float(rows[-1]["test_select/" + k]))
+    rep = subprocess.run([sys.executable, "-m", "trainer.report", str(tmp_path / "full"), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert rep.returncode == 0, rep.stderr
+    table = (tmp_path / "rep" / "table.md").read_text()
+    assert f"| {100 * float(rows[-1]['test_ema0.5/success_rate']):.1f} |" in table.split("average, rate 0.5")[1].splitlines()[0], table
+
+
 def test_killed_and_resumed_run_matches_unbroken(tmp_path):
     train(tmp_path / "full", "--method", "her", "--algo", "ddpg")
     # "Kill" after epoch 2 (the checkpoint), then resume to epoch 4.
@@ -766,6 +804,14 @@ def test_config_validation():
         TrainConfig(export_ema=True).validate()
     with pytest.raises(ConfigError, match="validation_seed"):
         TrainConfig(validation_episodes=10, validation_seed=12345).validate()
+    with pytest.raises(ConfigError, match="test_seed"):
+        TrainConfig(test_episodes=10, test_seed=12345).validate()
+    with pytest.raises(ConfigError, match="test_seed"):
+        TrainConfig(test_episodes=10, validation_episodes=10, test_seed=54321).validate()
+    with pytest.raises(ConfigError, match="test_episodes"):
+        TrainConfig(test_episodes=-1).validate()
+    # the test set only evaluates: not part of a run's identity (a finished run may be tested anew)
+    assert TrainConfig(test_episodes=1000).identity() == TrainConfig().identity()
     with pytest.raises(ConfigError, match="one of them"):
         TrainConfig(validation_episodes=10, actor_ema=(0.01,), export_ema=True).validate()
     # A config.json from before a setting existed reads back as the run behaved then.
