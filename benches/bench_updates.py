@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -34,6 +35,22 @@ def filled(n: int, rng: np.random.Generator) -> ReplayBuffer:
     return b
 
 
+def update_step(agent: Agent, rng: np.random.Generator) -> Callable[[], None]:
+    """One update of ``agent`` on a batch drawn from random-filled buffers: 224 rows from an
+    interaction buffer and 32 from a demo buffer for SILP (the batch mix), 256 otherwise."""
+    cfg = agent.cfg
+    buf, demos = filled(100_000, rng), filled(10_000, rng)
+    n_demo = cfg.demo_batch if cfg.method == "silp" else 0
+
+    def step() -> None:
+        b = buf.sample(rng, cfg.batch_size - n_demo)
+        if n_demo:
+            b = Batch.cat(b, demos.sample(rng, n_demo))
+        agent.update(b, n_demo)
+
+    return step
+
+
 def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, precision: str, compile: bool = False, impl: str = "auto", gemm: str = "auto") -> dict:
     torch.set_num_threads(1)
     torch.manual_seed(0)
@@ -43,15 +60,7 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, prec
     if compile:
         for net in [agent.actor, *agent.critics, *agent.critics_target, *([agent.actor_target] if agent.actor_target else [])]:
             net.compile(dynamic=False)
-    buf, demos = filled(100_000, rng), filled(10_000, rng)
-    n_demo = cfg.demo_batch if method == "silp" else 0
-
-    def step() -> None:
-        b = buf.sample(rng, cfg.batch_size - n_demo)
-        if n_demo:
-            b = Batch.cat(b, demos.sample(rng, n_demo))
-        agent.update(b, n_demo)
-
+    step = update_step(agent, rng)
     for _ in range(50):
         step()
     rates, cpu = [], []
