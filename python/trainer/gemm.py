@@ -17,8 +17,9 @@ deterministic (OpenBLAS at one thread).
 
 The gain is the CPU's, not the vendor's. On a Zen 1 EPYC (family 23, model 1; session 18)
 the same OpenBLAS build (it runs its Haswell kernels on both cores, so the two give
-bit-identical runs) multiplies those products at 9.5 GFLOP/s against MKL's 33-34: 3.5x
-slower, and the whole update with it about 2x slower (BENCHMARKS.md "Session 18").
+bit-identical runs) multiplies the 256 x 256 products at ~9 GFLOP/s against MKL's ~30,
+3.2-3.4x slower: SB3's 256-256 update runs 2.6x slower with it, the paper network's (which
+has no such product) about as fast (BENCHMARKS.md "Session 18").
 
 ``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is an AMD core of the
 Zen 2 generation or later (family 23 from model 0x30, or family 25 and up: Zen 2 was
