@@ -4,10 +4,11 @@ cache state is the update's own), grouped by call, shape and operand layout.
 
 Usage: python benches/trace_gemm.py [--hidden 512 256 64] [--method baseline] [--n 100]
 Prints one line per (call, m x k x n, layout) with its calls and milliseconds per update
-on torch's BLAS and on numpy's OpenBLAS (trainer/gemm.py), the five largest first, then one
-JSON line with the totals. ``rows-split``: the products of the actor loss's
-per-critic row split, whose row count varies from update to update, summed. Layout: C contiguous, T transposed (column-major). Products
-with a side below ``gemm.MIN_SIDE`` stay in torch on both backends; their rows show it.
+on torch's BLAS and on numpy's OpenBLAS (trainer/gemm.py), largest first, then one JSON
+line with the totals. ``rows-split``: the products of the actor loss's per-critic row
+split, whose row count varies from update to update, summed. Layout: C contiguous, T
+transposed (column-major). Products with a side below ``gemm.MIN_SIDE`` stay in torch on
+both backends; their rows show it.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def layout(t: torch.Tensor) -> str:
     return "C" if t.is_contiguous() else "T" if t.dim() == 2 and t.stride(0) == 1 else "X"
 
 
-def trace(hidden: tuple[int, ...], method: str, backend: str, n: int) -> tuple[dict[str, float], dict[str, int], float]:
+def trace(hidden: tuple[int, ...], method: str, backend: str, n: int) -> tuple[dict[str, float], dict[str, float], float]:
     """(ms per update, calls per update) per product key, and ms per whole update."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
@@ -83,20 +84,19 @@ def main() -> None:
     torch.set_num_threads(1)
     hidden = tuple(args.hidden)
     res = {b: trace(hidden, args.method, b, args.n) for b in ("torch", "openblas")}
-    # products whose row count varies (each critic's rows of the actor loss) fold into one line, R rows
-    def fold(k: str) -> str:
+    def fold(k: str, per_update: float) -> str:
+        """Products seen less than once per update have a side that varies (each critic's rows
+        of the actor loss): one ``rows-split`` line per call and layout."""
         op, shape, lay = k.split()
-        if res["torch"][1].get(k, 0) < 0.5:  # fewer than one call per update: a side that varies
-            shape = "rows-split"
-        return f"{op} {shape} {lay}"
+        return f"{op} {'rows-split' if per_update < 0.5 else shape} {lay}"
 
     ms: dict[str, dict[str, float]] = {b: defaultdict(float) for b in res}
     calls: dict[str, float] = defaultdict(float)
     for b, (spent, cnt, _) in res.items():
         for k, v in spent.items():
-            ms[b][fold(k)] += v
+            ms[b][fold(k, cnt[k])] += v
             if b == "torch":
-                calls[fold(k)] += cnt[k]
+                calls[fold(k, cnt[k])] += cnt[k]
     keys = sorted(ms["torch"], key=lambda k: -ms["torch"][k])
     print(f"{'product':36s} {'calls':>6s} {'torch ms':>9s} {'openblas ms':>12s}")
     for k in keys:

@@ -28,6 +28,12 @@ def ema_prefix(rate: float) -> str:
     return f"eval_ema{rate:g}/"
 
 
+def on_test_set(prefix: str) -> str:
+    """The test-set column prefix (TrainConfig.test_episodes) of a policy's evaluation prefix:
+    ``eval/`` -> ``test/``, ``eval_ema0.001/`` -> ``test_ema0.001/``, ``select/`` -> ``test_select/``."""
+    return "test_select/" if prefix == "select/" else "test" + prefix.removeprefix("eval")
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
     """:data:`COLUMNS`, then the actor averages', the validation set's and the test set's
     columns the rows hold (TrainConfig.actor_ema, validation_episodes, test_episodes),

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from trainer.config import LEGACY
-from trainer.logs import read_cell
+from trainer.logs import on_test_set, read_cell
 from trainer.paper import TABLE_I
 
 METHOD_LABEL = {"baseline": "baseline", "her": "HER", "silp": "SILP", "bc": "BC"}
@@ -81,16 +81,10 @@ POLICY_PREFIXES = ("eval_ema", "select/")
 (TrainConfig.actor_ema) and the validation-selected policy (validation_episodes)."""
 
 
-def test_prefix(prefix: str) -> str:
-    """The test-set column prefix (TrainConfig.test_episodes) of a policy's evaluation prefix:
-    ``eval/`` -> ``test/``, ``eval_ema0.001/`` -> ``test_ema0.001/``, ``select/`` -> ``test_select/``."""
-    return "test_select/" if prefix == "select/" else "test" + prefix.removeprefix("eval")
-
-
 def _test_cell(runs, prefix: str) -> str:
     """Mean ± std of a policy's test-set success over the runs, "–" unless every run tested
     it on the same set."""
-    key = test_prefix(prefix) + "success_rate"
+    key = on_test_set(prefix) + "success_rate"
     sets = {(cfg.get("test_episodes", 0), cfg.get("test_seed")) for cfg, _ in runs}
     vals = [r[-1].get(key, float("nan")) for _, r in runs]
     if len(sets) != 1 or not all(isinstance(v, float) and np.isfinite(v) for v in vals):

@@ -26,7 +26,7 @@ from trainer.config import TrainConfig
 from trainer.demos import PrmDemos, collect_policy_demos, plan_silp_demos
 from trainer.stay_rows import stay_rows
 from trainer.evaluate import Evaluator, reachable_draws
-from trainer.logs import TensorBoard, ema_prefix, plot_curves, write_csv
+from trainer.logs import TensorBoard, ema_prefix, on_test_set, plot_curves, write_csv
 from trainer.replay import Batch, ReplayBuffer
 from trainer.rollout import run_episodes
 
@@ -322,9 +322,9 @@ class Trainer:
             cfg.task, cfg.test_episodes, cfg.test_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
             workspace_exit=cfg.workspace_exit,
         )
-        policies = [("test" + prefix.removeprefix("eval"), actor) for prefix, actor in self.candidates()]
+        policies = [(on_test_set(prefix), actor) for prefix, actor in self.candidates()]
         if self.selected_actor is not None:
-            policies.append(("test_select/", self.selected_module()))
+            policies.append((on_test_set("select/"), self.selected_module()))
         row = self.rows[-1]
         for prefix, actor in policies:
             row.update({prefix + k.removeprefix("eval/"): v for k, v in ev(self.policy(False, actor)).items()})
