@@ -21,12 +21,20 @@ bit-identical runs) multiplies the 256 x 256 products at ~9 GFLOP/s against MKL'
 3.2-3.4x slower: SB3's 256-256 update runs 2.6x slower with it, the paper network's (which
 has no such product) about as fast (BENCHMARKS.md "Session 18").
 
-``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is an AMD core of the
-Zen 2 generation or later (family 23 from model 0x30, or family 25 and up: Zen 2 was
-measured, later ones have its full-width vector units but were not measured; Intel's are
-MKL's own target and were not measured against OpenBLAS here) and threadpoolctl (which
-holds OpenBLAS to the run's threads) is installed, ``torch`` otherwise; :func:`resolve`
-says which.
+Nor is it every later core's. On a Zen 3 EPYC (family 25, model 1; session 19, torch
+2.16.0, whose wheels carry MKL 2026.2) both run the wide products at 72-78 GFLOP/s, the
+core's nominal peak, and a whole update is as fast or faster on MKL: paired blocks of
+updates in one process gave OpenBLAS / MKL = 0.99 and 0.96 on the paper's network, 0.93
+and 1.06 on SB3's (``benches/bench_gemm_ab.py``), and timed in place the products of a
+paper-network update took 17.0 ms on MKL against 21.4 on OpenBLAS
+(``benches/trace_gemm.py``; BENCHMARKS.md "Session 19"). Session 12 found the two even on
+that CPU kind too.
+
+``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is an AMD Zen 2 core
+(family 23 from model 0x30, the only generation where it was measured faster) and
+threadpoolctl (which holds OpenBLAS to the run's threads) is installed, ``torch``
+otherwise (Zen 1 and Zen 3 measured, Zen 4 and 5 and Intel's cores, MKL's own target, not
+measured against OpenBLAS here); :func:`resolve` says which.
 """
 
 from __future__ import annotations
@@ -65,9 +73,9 @@ def cpu_id() -> tuple[str, int, int]:
 
 
 def openblas_is_faster(vendor: str, family: int, model: int) -> bool:
-    """Whether ``auto`` prefers numpy's OpenBLAS on this CPU: an AMD core of the Zen 2
-    generation or later (the module doc says which were measured)."""
-    return vendor == "AuthenticAMD" and (family > 23 or (family == 23 and model >= 0x30))
+    """Whether ``auto`` prefers numpy's OpenBLAS on this CPU: an AMD Zen 2 core (family 23,
+    model 0x30 and up; the module doc says which CPUs were measured)."""
+    return vendor == "AuthenticAMD" and family == 23 and model >= 0x30
 
 
 @cache

@@ -10,8 +10,10 @@ different one is flagged.
 
 from __future__ import annotations
 
+import ctypes
 import json
 import platform
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -19,10 +21,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from trainer.gemm import cpu_id
+
 SOURCE_ROOT = Path(__file__).resolve().parents[2]
 """The repository root when the trainer runs from a checkout (python/trainer/ inside it)."""
 
-COMPARED = ("python", "torch", "numpy", "cpu_capability", "source_commit", "gemm")
+COMPARED = ("python", "torch", "numpy", "torch_mkl", "cpu_capability", "cpu_id", "source_commit", "gemm")
 """Fields whose change between two entries of a run is reported on resume."""
 
 
@@ -51,6 +55,31 @@ def cpu_model() -> str | None:
     return None
 
 
+def cpu_id_text() -> str:
+    """The CPU's vendor, family and model numbers (``"AuthenticAMD family 25 model 1"``, a Zen 3
+    EPYC), which the marketing name of a VM often leaves out: the BLAS kernels (and with
+    them a run's float rounding and speed) are chosen by them (trainer/gemm.py)."""
+    vendor, family, model = cpu_id()
+    return f"{vendor or '?'} family {family} model {model}"
+
+
+def torch_mkl() -> str | None:
+    """The MKL that torch's CPU library carries (its ``MKL_Get_Version_String``, e.g.
+    ``"2026.2"`` in torch 2.16.0's x86 wheels; 2.15.0's carried 2024.2), or None where
+    torch has no MKL or the library cannot be read. A newer MKL can change both the float
+    rounding and the speed of the same products (BENCHMARKS.md, session 19)."""
+    if not torch.backends.mkl.is_available():
+        return None
+    try:
+        lib = ctypes.CDLL(str(Path(torch.__file__).parent / "lib" / "libtorch_cpu.so"))
+        buf = ctypes.create_string_buffer(256)
+        lib.MKL_Get_Version_String(buf, len(buf))
+    except (OSError, AttributeError):
+        return None
+    found = re.search(rb"Version (\d+(?:\.\d+)*)", buf.value)
+    return found[1].decode() if found else None
+
+
 def cpu_bf16_native() -> bool:
     """Whether torch's CPU kernels multiply bfloat16 in hardware here (AVX512-BF16 or
     AMX; oneDNN's own check). Without it bf16 GEMMs are emulated: about 40x slower than fp32
@@ -67,8 +96,10 @@ def environment() -> dict:
         "python": platform.python_version(),
         "torch": torch.__version__,
         "numpy": np.__version__,
+        "torch_mkl": torch_mkl(),
         "cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "cpu_model": cpu_model(),
+        "cpu_id": cpu_id_text(),
         "cpu_bf16_native": cpu_bf16_native(),
         "machine": platform.machine(),
         "source_commit": source_commit(),

@@ -67,12 +67,14 @@ def test_openblas_runs_on_the_configured_threads():
 
 def test_auto_resolves_by_cpu_generation_and_numpy_blas(monkeypatch):
     monkeypatch.setattr(gemm, "numpy_blas", lambda: "scipy-openblas")
-    # Zen 2 (EPYC Rome, family 23 model 49), Zen 3/4 (family 25), Zen 5 (family 26)
-    for cpu in (("AuthenticAMD", 23, 49), ("AuthenticAMD", 23, 0x30), ("AuthenticAMD", 25, 1), ("AuthenticAMD", 26, 2)):
+    # Zen 2 (EPYC Rome, family 23 model 49; Renoir 0x60, Matisse 0x71)
+    for cpu in (("AuthenticAMD", 23, 49), ("AuthenticAMD", 23, 0x30), ("AuthenticAMD", 23, 0x71)):
         monkeypatch.setattr(gemm, "cpu_id", lambda c=cpu: c)
         assert resolve("auto") == "openblas", cpu
-    # Zen 1 / Zen+ (family 23 below model 0x30: 3.5x slower there), older AMD, other vendors, unreadable
-    for cpu in (("AuthenticAMD", 23, 1), ("AuthenticAMD", 23, 0x2F), ("AuthenticAMD", 21, 2), ("GenuineIntel", 6, 85),
+    # Zen 1 / Zen+ (family 23 below model 0x30: 3.5x slower there), Zen 3 (family 25 model 1: even or
+    # slower there), Zen 4/5 (unmeasured), older AMD, other vendors, unreadable
+    for cpu in (("AuthenticAMD", 23, 1), ("AuthenticAMD", 23, 0x2F), ("AuthenticAMD", 25, 1), ("AuthenticAMD", 25, 0x11),
+                ("AuthenticAMD", 26, 2), ("AuthenticAMD", 21, 2), ("GenuineIntel", 6, 85),
                 ("", -1, -1), ("ARM", -1, -1), ("AuthenticAMD", -1, -1)):
         monkeypatch.setattr(gemm, "cpu_id", lambda c=cpu: c)
         assert resolve("auto") == "torch", cpu

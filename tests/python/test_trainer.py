@@ -748,6 +748,11 @@ def test_environment_record_flags_a_resume_under_another_build(tmp_path):
     assert provenance.record(tmp_path, 150, gemm="torch") == ["gemm"]
     assert provenance.record(tmp_path, 200, gemm="openblas") == ["gemm"]
     assert json.loads((tmp_path / "environment.json").read_text())[-1]["gemm"] == "openblas"
+    # another CPU generation (its BLAS kernels, and so the float rounding, may differ)
+    entries = json.loads((tmp_path / "environment.json").read_text())
+    entries[-1]["cpu_id"] = "NoSuchVendor family 0 model 0"
+    (tmp_path / "environment.json").write_text(json.dumps(entries))
+    assert provenance.record(tmp_path, 250, gemm="openblas") == ["cpu_id"]
     # the repository's own commit, when run from a checkout
     commit = provenance.source_commit()
     assert commit is None or len(commit.split("+")[0]) == 40
@@ -763,6 +768,17 @@ def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
     env = provenance.environment()
     assert env["cpu_bf16_native"] is bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
     assert env["cpu_model"] is None or isinstance(env["cpu_model"], str) and env["cpu_model"]
+    from trainer.gemm import cpu_id
+
+    vendor, family, model = cpu_id()
+    assert env["cpu_id"] == f"{vendor or '?'} family {family} model {model}"
+    # torch's MKL version where its x86 wheels carry one (None on other builds)
+    import re
+
+    mkl = env["torch_mkl"]
+    assert mkl is None or re.fullmatch(r"\d{4}(\.\d+)*", mkl), mkl
+    if torch.backends.mkl.is_available() and sys.platform == "linux":
+        assert mkl is not None
     cfg = TrainConfig(matmul_precision="bf16", hidden=(16, 16))
     monkeypatch.setattr(agent_mod, "cpu_bf16_native", lambda: False)
     with pytest.warns(RuntimeWarning, match="emulates"):
