@@ -152,8 +152,9 @@ class TrainConfig:
     on AMD Zen 2 when numpy carries OpenBLAS: on the Zen 2 EPYC its hidden-layer
     products are 1.18-1.22x faster, a whole update on the paper's networks 1.05x,
     BENCHMARKS.md "Session 16"; on a Zen 1 EPYC the 256 x 256 ones are ~3x slower,
-    "Session 18"; on a Zen 3 EPYC the two are even, "Session 19"). Float rounding differs between them, so like ``update_impl`` it is not
-    part of a run's identity; one backend on one machine is deterministic."""
+    "Session 18"; on a Zen 3 EPYC the two are even, "Session 19"). Float rounding differs
+    between them, so like ``update_impl`` it is not part of a run's identity; one backend
+    on one machine is deterministic."""
     matmul_precision: str = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay

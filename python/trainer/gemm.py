@@ -1,13 +1,15 @@
 """The matrix products of the hand-written updates (trainer/manual_sac.py, manual_ddpg.py),
 on torch's BLAS or on numpy's.
 
-Why: torch's x86 CPU wheels multiply float32 through MKL, and on AMD CPUs MKL's sgemm is
-the slower of the two BLAS at hand: on one core of the AVX2 EPYC of sessions 12-16, the
-hidden-layer products of an update (256 x 512 x 256 and the like, operands not in cache)
-take 1.18-1.22x as long in MKL as in the OpenBLAS that numpy's wheels carry, the 64-wide
-ones 1.03-1.04x (``benches/bench_gemm.py``). In a whole update, with the rest of it and a
-training run on the other core, that is 1.05x the updates/s on the paper's networks and
-none on SB3's 256-256 (``benches/bench_gemm_ab.py``; BENCHMARKS.md "Session 16").
+Why: torch's x86 CPU wheels multiply float32 through MKL, and on some AMD CPUs MKL's sgemm
+is the slower of the two BLAS at hand: on one core of the AVX2 EPYC of session 16 (torch
+2.15.0, MKL 2024.2; its CPU family was not recorded, session 17's machine of the same kind
+was a Zen 2, family 23 model 49), the hidden-layer products of an update (256 x 512 x 256
+and the like, operands not in cache) take 1.18-1.22x as long in MKL as in the OpenBLAS
+that numpy's wheels carry, the 64-wide ones 1.03-1.04x (``benches/bench_gemm.py``). In a
+whole update, with the rest of it and a training run on the other core, that is 1.05x the
+updates/s on the paper's networks and none on SB3's 256-256 (``benches/bench_gemm_ab.py``;
+BENCHMARKS.md "Session 16").
 
 The numpy backend hands each float32 CPU product to ``numpy.matmul`` on zero-copy views of
 the tensors' memory and writes into a fresh tensor, so everything around it stays torch.
@@ -23,15 +25,15 @@ has no such product) about as fast (BENCHMARKS.md "Session 18").
 
 Nor is it every later core's. On a Zen 3 EPYC (family 25, model 1; session 19, torch
 2.16.0, whose wheels carry MKL 2026.2) both run the wide products at 72-78 GFLOP/s, the
-core's nominal peak, and a whole update is as fast or faster on MKL: paired blocks of
+core's nominal peak, and a whole update is about as fast on either: paired blocks of
 updates in one process gave OpenBLAS / MKL = 0.99 and 0.96 on the paper's network, 0.93
-and 1.06 on SB3's (``benches/bench_gemm_ab.py``), and timed in place the products of a
+and 1.06 on SB3's (``benches/bench_gemm_ab.py``); timed in place the products of a
 paper-network update took 17.0 ms on MKL against 21.4 on OpenBLAS
 (``benches/trace_gemm.py``; BENCHMARKS.md "Session 19"). Session 12 found the two even on
 that CPU kind too.
 
 ``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is an AMD Zen 2 core
-(family 23 from model 0x30, the only generation where it was measured faster) and
+(family 23 from model 0x30, the kind it was measured faster on, as above) and
 threadpoolctl (which holds OpenBLAS to the run's threads) is installed, ``torch``
 otherwise (Zen 1 and Zen 3 measured, Zen 4 and 5 and Intel's cores, MKL's own target, not
 measured against OpenBLAS here); :func:`resolve` says which.
