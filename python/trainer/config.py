@@ -241,6 +241,11 @@ class TrainConfig:
     recorded in ``policy.mcap`` at the end, its evaluation-set numbers in the ``select/...``
     columns. The evaluation set never takes part in the choice, so its numbers for the
     selected policy are unbiased; off, the policy is the final actor, as in the paper."""
+    snapshots: bool = False
+    """Also write every policy an evaluation runs (the actor and each :attr:`actor_ema`
+    average) to ``snapshots/e<epoch>_<policy>.safetensors`` in the run folder, in the
+    exported layout (``silp-eval --policy`` reads them): for studying model selection
+    after the run (benches/selection_study.py). ~0.6 MB a policy."""
     validation_seed: int = 54321
     """Seed of the validation set (must differ from :attr:`eval_seed`)."""
     test_episodes: int = 0
@@ -396,7 +401,7 @@ class TrainConfig:
     def identity(self) -> dict:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""
         skip = {"epochs", "resume", "progress", "out", "run_name", "device", "threads", "mcap_episodes", "checkpoint_every", "update_impl", "gemm",
-                "test_episodes", "test_seed"}
+                "test_episodes", "test_seed", "snapshots"}
         d = json.loads(self.to_json())
         return {k: v for k, v in d.items() if k not in skip}
 

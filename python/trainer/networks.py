@@ -64,7 +64,8 @@ def fold_goal_delta(first: nn.Linear) -> nn.Linear:
         w15 = w[:, :15].clone()
         w15[:, 12:15] += extra
         w15[:, 3:6] -= extra
-        out = nn.Linear(15, first.out_features).to(first.weight.device)
+        # skip_init: no draw from torch's global generator (an export mid-run must not move it)
+        out = torch.nn.utils.skip_init(nn.Linear, 15, first.out_features, device=first.weight.device)
         out.weight.copy_(w15.float())
         out.bias.copy_(first.bias)
     return out

@@ -134,6 +134,8 @@ class Trainer:
         evaluation-set numbers fill the ``select/...`` columns."""
         out: dict = {}
         for prefix, actor in self.candidates():
+            if self.cfg.snapshots:
+                self.write_snapshot(prefix, actor)
             res = self.evaluator(self.policy(False, actor))
             out.update({prefix + k.removeprefix("eval/"): v for k, v in res.items()})
             if self.validator is None:
@@ -148,6 +150,15 @@ class Trainer:
         if self.selected is not None:
             out.update({"select/" + k: v for k, v in self.selected.items()})
         return out
+
+    def write_snapshot(self, prefix: str, actor: nn.Module | None) -> None:
+        """Writes candidate ``actor`` (None: the training actor) of this epoch to
+        ``snapshots/e<epoch>_<policy>.safetensors`` (TrainConfig.snapshots)."""
+        name = prefix.removeprefix("eval_")[:-1] if actor is not None else "actor"
+        folder = self.dir / "snapshots"
+        folder.mkdir(exist_ok=True)
+        meta = ckpt_io.actor_meta(self.cfg, epoch=self.epoch, policy=name)
+        ckpt_io.export_actor(self.agent.export_actor(actor), folder / f"e{self.epoch:04d}_{name}.safetensors", meta)
 
     def selected_module(self) -> nn.Module | None:
         """A copy of the actor holding the selected policy's weights (None without a validation set)."""

@@ -678,6 +678,39 @@ def test_validation_set_selects_the_exported_policy(tmp_path):
         assert f"| 2 | SAC-silp | {name} | {n} | {np.mean(finals):.1f}" in table, table
 
 
+def test_snapshots_hold_every_evaluated_policy(tmp_path):
+    """``--snapshots``: each evaluation writes the actor and each average to
+    ``snapshots/e<epoch>_<policy>.safetensors``; a snapshot evaluated again gives its row's
+    evaluation-set numbers, the last actor snapshot is the exported final actor, and the
+    training itself is the same as without the option."""
+    from trainer.checkpoint import load_actor
+    from trainer.evaluate import Evaluator
+
+    args = ["--method", "silp", "--actor-ema", "0.5", "--epochs", "4"]
+    train(tmp_path / "plain", *args)
+    train(tmp_path / "snap", *args, "--snapshots")
+    run = tmp_path / "snap" / "task2_sac_silp_s0"
+    rows = metrics(run)
+    assert sorted(p.name for p in (run / "snapshots").iterdir()) == [
+        f"e{int(r['epoch']):04d}_{n}.safetensors" for r in rows for n in ("actor", "ema0.5")
+    ]
+    plain = metrics(tmp_path / "plain" / "task2_sac_silp_s0")
+    assert [{k: v for k, v in r.items() if k.startswith(("eval", "losses"))} for r in rows] == [
+        {k: v for k, v in r.items() if k.startswith(("eval", "losses"))} for r in plain
+    ]
+    cfg = json.loads((run / "config.json").read_text())
+    ev = Evaluator(2, cfg["eval_episodes"], cfg["eval_seed"], cfg["max_steps"], cfg["success_radius"], reachable_only=True)
+    x = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (50, 15)), dtype=torch.float32)
+    for r in rows:
+        for name, prefix in (("actor", "eval/"), ("ema0.5", "eval_ema0.5/")):
+            actor = load_actor(run / "snapshots" / f"e{int(r['epoch']):04d}_{name}.safetensors")
+            again = ev(lambda o: actor(torch.as_tensor(o, dtype=torch.float32)).detach().numpy().astype(np.float64))
+            for k in ("success_rate", "collision_rate", "episode_length"):
+                assert again["eval/" + k] == pytest.approx(float(r[prefix + k]))
+    last = load_actor(run / "snapshots" / f"e{int(rows[-1]['epoch']):04d}_actor.safetensors")
+    torch.testing.assert_close(last(x), load_actor(run / "actor.safetensors")(x), atol=0, rtol=0)
+
+
 def test_test_set_runs_every_final_policy_once(tmp_path):
     """``--test-episodes``: after the last epoch the actor, each average and the selected
     policy run once on a test set of their own seed; the numbers land in the last row only,

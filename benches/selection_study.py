@@ -1,0 +1,151 @@
+"""Model selection after the fact: plays every policy a run kept with ``--snapshots`` on its
+validation set and on its test set, per episode, and reports which test success each
+selection rule would have given: the trainer's (best validation success over the first
+``--val-small`` validation episodes, the later on ties, as with ``--validation-episodes
+100``), the same over all validation episodes, the final actor and averages, and the best
+test score of any snapshot (an upper bound, not a rule: it looks at the test set).
+
+Usage: python benches/selection_study.py RUN_DIR [RUN_DIR ...] --out DIR
+       [--val-episodes 1000] [--val-small 100] [--test-episodes 1000]
+Each run's per-episode results are cached in DIR/<run>.npz (a rerun only plays new
+snapshots); DIR/selection.md gets the table, DIR/test_curves.png the test success of every
+snapshot over the epochs (the test set only describes here; no rule reads it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from trainer.checkpoint import load_actor
+from trainer.evaluate import Evaluator
+from trainer.rollout import run_episodes
+
+SNAPSHOT = re.compile(r"e(\d{4})_(.+)\.safetensors")
+
+
+def snapshots(run: Path, ema_rates: list[float]) -> list[tuple[int, str, Path]]:
+    """(epoch, policy, path) of the run's snapshots in the trainer's candidate order (epoch,
+    then the actor, then the averages in config order), so that "later on ties" means the same."""
+    order = {"actor": 0, **{f"ema{r}": i + 1 for i, r in enumerate(ema_rates)}}
+    found = []
+    for p in (run / "snapshots").glob("*.safetensors"):
+        m = SNAPSHOT.fullmatch(p.name)
+        if m is None or m.group(2) not in order:
+            raise SystemExit(f"{p}: not a snapshot of this run's candidates {sorted(order)}")
+        found.append((int(m.group(1)), m.group(2), p))
+    if not found:
+        raise SystemExit(f"{run}: no snapshots/ (train with --snapshots)")
+    return sorted(found, key=lambda x: (x[0], order[x[1]]))
+
+
+def successes(ev: Evaluator, path: Path) -> np.ndarray:
+    """Per-episode success of the policy at ``path`` on ``ev``'s draws."""
+    actor = load_actor(path)
+
+    def pol(obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
+
+    return run_episodes(ev.venv, ev.seed, pol, ev.draws).success.copy()
+
+
+def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
+    cfg = json.loads((run / "config.json").read_text())
+    radius = cfg["eval_success_radius"] if cfg["eval_success_radius"] is not None else cfg["success_radius"]
+    snaps = snapshots(run, cfg["actor_ema"])
+    cache_path = out / f"{run.parent.name}_{run.name}.npz"
+    cache = dict(np.load(cache_path)) if cache_path.exists() else {}
+    sets = {}
+    for name, episodes, seed in (("val", a.val_episodes, cfg["validation_seed"]), ("test", a.test_episodes, cfg["test_seed"])):
+        sets[name] = Evaluator(cfg["task"], episodes, seed, cfg["max_steps"], radius, cfg["eval_reachable_only"], workspace_exit=cfg["workspace_exit"])
+    for i, (epoch, policy, path) in enumerate(snaps):
+        for name, ev in sets.items():
+            key = f"{name}/{epoch}/{policy}"
+            if key not in cache or len(cache[key]) != len(ev.draws):
+                cache[key] = successes(ev, path)
+        if i % 20 == 19 or i == len(snaps) - 1:
+            tmp = cache_path.with_suffix(".tmp.npz")
+            np.savez(tmp, **cache)
+            tmp.replace(cache_path)
+            print(f"  {run.name}: {i + 1}/{len(snaps)} snapshots played", flush=True)
+    val = np.array([cache[f"val/{e}/{p}"] for e, p, _ in snaps], dtype=float)
+    test = np.array([cache[f"test/{e}/{p}"] for e, p, _ in snaps], dtype=float).mean(1)
+
+    def later_argmax(score: np.ndarray) -> int:
+        return int(np.flatnonzero(score == score.max())[-1])
+
+    picks = {
+        f"validation, first {a.val_small} (the trainer's rule)": later_argmax(val[:, : a.val_small].mean(1)),
+        f"validation, all {val.shape[1]}": later_argmax(val.mean(1)),
+    }
+    last = max(e for e, _, _ in snaps)
+    for j, (e, p, _) in enumerate(snaps):
+        if e == last:
+            picks[f"final {p}"] = j
+    rules = {k: {"epoch": snaps[j][0], "policy": snaps[j][1], "test": float(test[j])} for k, j in picks.items()}
+    best = int(np.argmax(test))
+    rules["best test score of any snapshot (bound, not a rule)"] = {"epoch": snaps[best][0], "policy": snaps[best][1], "test": float(test[best])}
+    curves: dict[str, list[tuple[int, float]]] = {}
+    for (e, p, _), t in zip(snaps, test):
+        curves.setdefault(p, []).append((e, float(t)))
+    return {"rules": rules, "curves": curves}
+
+
+def write_report(results: dict[str, dict], out: Path) -> None:
+    rule_names = list(next(iter(results.values()))["rules"])
+    runs = list(results)
+    lines = ["| rule | " + " | ".join(runs) + " | mean |", "|---|" + "---:|" * (len(runs) + 1)]
+    for rule in rule_names:
+        cells = [results[r]["rules"].get(rule) for r in runs]
+        vals = [c["test"] for c in cells if c is not None]
+        text = [f"{100 * c['test']:.1f} (e{c['epoch']} {c['policy']})" if c else "—" for c in cells]
+        lines.append(f"| {rule} | " + " | ".join(text) + f" | {100 * np.mean(vals):.2f} |")
+    (out / "selection.md").write_text("Test-set success, % (epoch and policy picked)\n\n" + "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.6), squeeze=False, sharey=True)
+    for ax, r in zip(axes[0], runs):
+        for p, pts in results[r]["curves"].items():
+            e, t = zip(*pts)
+            ax.plot(e, 100 * np.array(t), label=p, lw=1)
+        ax.set_title(r, fontsize=9)
+        ax.set_xlabel("epoch")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("test success, %")
+    axes[0][0].set_ylim(50, 100)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "test_curves.png", dpi=110)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--val-episodes", type=int, default=1000)
+    p.add_argument("--val-small", type=int, default=100)
+    p.add_argument("--test-episodes", type=int, default=1000)
+    a = p.parse_args()
+    if not 0 < a.val_small <= a.val_episodes:
+        raise SystemExit("--val-small must be in 1..--val-episodes")
+    torch.set_num_threads(1)
+    a.out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for run in a.runs:
+        results[f"{run.parent.name}/{run.name}"] = study_run(run, a.out, a)
+    (a.out / "selection.json").write_text(json.dumps(results, indent=1))
+    write_report(results, a.out)
+
+
+if __name__ == "__main__":
+    main()
