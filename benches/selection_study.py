@@ -44,15 +44,18 @@ def snapshots(run: Path, ema_rates: list[float]) -> list[tuple[int, str, Path]]:
     return sorted(found, key=lambda x: (x[0], order[x[1]]))
 
 
-def successes(ev: Evaluator, path: Path) -> np.ndarray:
-    """Per-episode success of the policy at ``path`` on ``ev``'s draws."""
+def play(ev: Evaluator, path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Per-episode success, and whether the episode had a collision, of the policy at
+    ``path`` on ``ev``'s draws."""
     actor = load_actor(path)
 
     def pol(obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
 
-    return run_episodes(ev.venv, ev.seed, pol, ev.draws).success.copy()
+    e = run_episodes(ev.venv, ev.seed, pol, ev.draws)
+    collided = np.array([e.collided[: e.length[i], i].any() for i in range(len(e.length))])
+    return e.success.copy(), collided
 
 
 def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
@@ -68,7 +71,7 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
         for name, ev in sets.items():
             key = f"{name}/{epoch}/{policy}"
             if key not in cache or len(cache[key]) != len(ev.draws):
-                cache[key] = successes(ev, path)
+                cache[key], cache[key + "/collided"] = play(ev, path)
         if i % 20 == 19 or i == len(snaps) - 1:
             tmp = cache_path.with_suffix(".tmp.npz")
             np.savez(tmp, **cache)
@@ -76,6 +79,7 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
             print(f"  {run.name}: {i + 1}/{len(snaps)} snapshots played", flush=True)
     val = np.array([cache[f"val/{e}/{p}"] for e, p, _ in snaps], dtype=float)
     test = np.array([cache[f"test/{e}/{p}"] for e, p, _ in snaps], dtype=float).mean(1)
+    test_coll = np.array([cache[f"test/{e}/{p}/collided"] for e, p, _ in snaps], dtype=float).mean(1)
 
     def later_argmax(score: np.ndarray) -> int:
         return int(np.flatnonzero(score == score.max())[-1])
@@ -88,9 +92,11 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
     for j, (e, p, _) in enumerate(snaps):
         if e == last:
             picks[f"final {p}"] = j
-    rules = {k: {"epoch": snaps[j][0], "policy": snaps[j][1], "test": float(test[j])} for k, j in picks.items()}
-    best = int(np.argmax(test))
-    rules["best test score of any snapshot (bound, not a rule)"] = {"epoch": snaps[best][0], "policy": snaps[best][1], "test": float(test[best])}
+    picks["best test score of any snapshot (bound, not a rule)"] = int(np.argmax(test))
+    rules = {
+        k: {"epoch": snaps[j][0], "policy": snaps[j][1], "test": float(test[j]), "test_collision_rate": float(test_coll[j])}
+        for k, j in picks.items()
+    }
     curves: dict[str, list[tuple[int, float]]] = {}
     for (e, p, _), t in zip(snaps, test):
         curves.setdefault(p, []).append((e, float(t)))
@@ -104,9 +110,10 @@ def write_report(results: dict[str, dict], out: Path) -> None:
     for rule in rule_names:
         cells = [results[r]["rules"].get(rule) for r in runs]
         vals = [c["test"] for c in cells if c is not None]
-        text = [f"{100 * c['test']:.1f} (e{c['epoch']} {c['policy']})" if c else "—" for c in cells]
-        lines.append(f"| {rule} | " + " | ".join(text) + f" | {100 * np.mean(vals):.2f} |")
-    (out / "selection.md").write_text("Test-set success, % (epoch and policy picked)\n\n" + "\n".join(lines) + "\n")
+        colls = [c["test_collision_rate"] for c in cells if c is not None]
+        text = [f"{100 * c['test']:.1f} / {100 * c['test_collision_rate']:.1f} (e{c['epoch']} {c['policy']})" if c else "—" for c in cells]
+        lines.append(f"| {rule} | " + " | ".join(text) + f" | {100 * np.mean(vals):.2f} / {100 * np.mean(colls):.1f} |")
+    (out / "selection.md").write_text("Test-set success / collision rate (episodes with a collision), % (epoch and policy picked)\n\n" + "\n".join(lines) + "\n")
     print("\n".join(lines))
     import matplotlib
 
