@@ -24,6 +24,7 @@ import torch
 
 from trainer.checkpoint import load_actor
 from trainer.evaluate import Evaluator
+from trainer.logs import ema_prefix, policy_name
 from trainer.rollout import run_episodes
 
 SNAPSHOT = re.compile(r"e(\d{4})_(.+)\.safetensors")
@@ -32,7 +33,7 @@ SNAPSHOT = re.compile(r"e(\d{4})_(.+)\.safetensors")
 def snapshots(run: Path, ema_rates: list[float]) -> list[tuple[int, str, Path]]:
     """(epoch, policy, path) of the run's snapshots in the trainer's candidate order (epoch,
     then the actor, then the averages in config order), so that "later on ties" means the same."""
-    order = {"actor": 0, **{f"ema{r}": i + 1 for i, r in enumerate(ema_rates)}}
+    order = {policy_name(prefix): i for i, prefix in enumerate(["eval/", *map(ema_prefix, ema_rates)])}
     found = []
     for p in (run / "snapshots").glob("*.safetensors"):
         m = SNAPSHOT.fullmatch(p.name)

@@ -28,6 +28,12 @@ def ema_prefix(rate: float) -> str:
     return f"eval_ema{rate:g}/"
 
 
+def policy_name(prefix: str) -> str:
+    """The name a candidate's column prefix stands for: ``actor`` for ``eval/``, ``ema<rate>``
+    for :func:`ema_prefix`'s (the ``select/policy`` column and snapshot file names)."""
+    return "actor" if prefix == "eval/" else prefix.removeprefix("eval_")[:-1]
+
+
 def on_test_set(prefix: str) -> str:
     """The test-set column prefix (TrainConfig.test_episodes) of a policy's evaluation prefix:
     ``eval/`` -> ``test/``, ``eval_ema0.001/`` -> ``test_ema0.001/``, ``select/`` -> ``test_select/``."""

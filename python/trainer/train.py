@@ -26,7 +26,7 @@ from trainer.config import TrainConfig
 from trainer.demos import PrmDemos, collect_policy_demos, plan_silp_demos
 from trainer.stay_rows import stay_rows
 from trainer.evaluate import Evaluator, reachable_draws
-from trainer.logs import TensorBoard, ema_prefix, on_test_set, plot_curves, write_csv
+from trainer.logs import TensorBoard, ema_prefix, on_test_set, plot_curves, policy_name, write_csv
 from trainer.replay import Batch, ReplayBuffer
 from trainer.rollout import run_episodes
 
@@ -143,8 +143,7 @@ class Trainer:
             val = self.validator(self.policy(False, actor))["eval/success_rate"]
             out["val" + prefix.removeprefix("eval")[:-1] + "/success_rate"] = val
             if self.selected is None or val >= self.selected["val_success_rate"]:
-                name = prefix.removeprefix("eval_")[:-1] if actor is not None else "actor"
-                self.selected = {"epoch": self.epoch, "policy": name, "val_success_rate": val, **{k.removeprefix("eval/"): v for k, v in res.items()}}
+                self.selected = {"epoch": self.epoch, "policy": policy_name(prefix), "val_success_rate": val, **{k.removeprefix("eval/"): v for k, v in res.items()}}
                 src = self.agent.actor if actor is None else actor
                 self.selected_actor = {k: v.detach().clone() for k, v in src.state_dict().items()}
         if self.selected is not None:
@@ -154,7 +153,7 @@ class Trainer:
     def write_snapshot(self, prefix: str, actor: nn.Module | None) -> None:
         """Writes candidate ``actor`` (None: the training actor) of this epoch to
         ``snapshots/e<epoch>_<policy>.safetensors`` (TrainConfig.snapshots)."""
-        name = prefix.removeprefix("eval_")[:-1] if actor is not None else "actor"
+        name = policy_name(prefix)
         folder = self.dir / "snapshots"
         folder.mkdir(exist_ok=True)
         meta = ckpt_io.actor_meta(self.cfg, epoch=self.epoch, policy=name)
