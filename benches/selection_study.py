@@ -2,8 +2,10 @@
 validation set and on its test set, per episode, and reports which test success each
 selection rule would have given: the trainer's (best validation success over the first
 ``--val-small`` validation episodes, the later on ties, as with ``--validation-episodes
-100``), the same over all validation episodes, the final actor and averages, and the best
-test score of any snapshot (an upper bound, not a rule: it looks at the test set).
+100``), the same over all validation episodes, the best clean success (reached without a
+collision, ``--select-by clean_success``) over all of them, the final actor and averages,
+and the best test score of any snapshot (an upper bound, not a rule: it looks at the test
+set). Each pick's test success, clean success and collision rate are reported.
 
 Usage: python benches/selection_study.py RUN_DIR [RUN_DIR ...] --out DIR
        [--val-episodes 1000] [--val-small 100] [--test-episodes 1000]
@@ -79,8 +81,11 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
             tmp.replace(cache_path)
             print(f"  {run.name}: {i + 1}/{len(snaps)} snapshots played", flush=True)
     val = np.array([cache[f"val/{e}/{p}"] for e, p, _ in snaps], dtype=float)
-    test = np.array([cache[f"test/{e}/{p}"] for e, p, _ in snaps], dtype=float).mean(1)
-    test_coll = np.array([cache[f"test/{e}/{p}/collided"] for e, p, _ in snaps], dtype=float).mean(1)
+    val_clean = val * ~np.array([cache[f"val/{e}/{p}/collided"] for e, p, _ in snaps])
+    test_hit = np.array([cache[f"test/{e}/{p}"] for e, p, _ in snaps])
+    test_collided = np.array([cache[f"test/{e}/{p}/collided"] for e, p, _ in snaps])
+    test, test_coll = test_hit.mean(1), test_collided.mean(1)
+    test_clean = (test_hit & ~test_collided).mean(1)
 
     def later_argmax(score: np.ndarray) -> int:
         return int(np.flatnonzero(score == score.max())[-1])
@@ -88,6 +93,7 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
     picks = {
         f"validation, first {a.val_small} (the trainer's rule)": later_argmax(val[:, : a.val_small].mean(1)),
         f"validation, all {val.shape[1]}": later_argmax(val.mean(1)),
+        f"validation clean success, all {val.shape[1]}": later_argmax(val_clean.mean(1)),
     }
     last = max(e for e, _, _ in snaps)
     for j, (e, p, _) in enumerate(snaps):
@@ -95,7 +101,7 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
             picks[f"final {p}"] = j
     picks["best test score of any snapshot (bound, not a rule)"] = int(np.argmax(test))
     rules = {
-        k: {"epoch": snaps[j][0], "policy": snaps[j][1], "test": float(test[j]), "test_collision_rate": float(test_coll[j])}
+        k: {"epoch": snaps[j][0], "policy": snaps[j][1], "test": float(test[j]), "test_clean": float(test_clean[j]), "test_collision_rate": float(test_coll[j])}
         for k, j in picks.items()
     }
     curves: dict[str, list[tuple[int, float]]] = {}
@@ -111,10 +117,12 @@ def write_report(results: dict[str, dict], out: Path) -> None:
     for rule in rule_names:
         cells = [results[r]["rules"].get(rule) for r in runs]
         vals = [c["test"] for c in cells if c is not None]
+        cleans = [c["test_clean"] for c in cells if c is not None]
         colls = [c["test_collision_rate"] for c in cells if c is not None]
-        text = [f"{100 * c['test']:.1f} / {100 * c['test_collision_rate']:.1f} (e{c['epoch']} {c['policy']})" if c else "—" for c in cells]
-        lines.append(f"| {rule} | " + " | ".join(text) + f" | {100 * np.mean(vals):.2f} / {100 * np.mean(colls):.1f} |")
-    (out / "selection.md").write_text("Test-set success / collision rate (episodes with a collision), % (epoch and policy picked)\n\n" + "\n".join(lines) + "\n")
+        text = [f"{100 * c['test']:.1f} / {100 * c['test_clean']:.1f} / {100 * c['test_collision_rate']:.1f} (e{c['epoch']} {c['policy']})" if c else "—" for c in cells]
+        lines.append(f"| {rule} | " + " | ".join(text) + f" | {100 * np.mean(vals):.2f} / {100 * np.mean(cleans):.2f} / {100 * np.mean(colls):.1f} |")
+    head = "Test-set success / clean success (reached, no collision) / collision rate (episodes with a collision), % (epoch and policy picked)"
+    (out / "selection.md").write_text(head + "\n\n" + "\n".join(lines) + "\n")
     print("\n".join(lines))
     import matplotlib
 

@@ -18,6 +18,7 @@ WORKSPACE_EXITS = ("collision", "stay")
 UPDATE_IMPLS = ("auto", "manual", "autograd")
 GEMM_BACKENDS = ("auto", "torch", "openblas")
 PRM_STARTS = ("start", "final", "both")
+SELECT_BY = ("success", "clean_success")
 
 
 LEGACY = {
@@ -27,6 +28,7 @@ LEGACY = {
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
     "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
     "actor_ema": [], "export_ema": False, "validation_episodes": 0, "validation_seed": 54321,
+    "select_by": "success",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -241,6 +243,13 @@ class TrainConfig:
     recorded in ``policy.mcap`` at the end, its evaluation-set numbers in the ``select/...``
     columns. The evaluation set never takes part in the choice, so its numbers for the
     selected policy are unbiased; off, the policy is the final actor, as in the paper."""
+    select_by: str = "success"
+    """What the validation set ranks candidates by (:attr:`validation_episodes`; ours):
+    ``success``, the paper's success rate, or ``clean_success``, the share of episodes that
+    reach the goal without a collision on the way (the ``clean_success_rate`` columns).
+    Policies of the early epochs reach as often as the final ones but through contacts
+    (REPRODUCTION.md session 20: 16-24 % of test episodes against 3-4 %); ``clean_success``
+    prefers the ones that go around. Training is unchanged by it."""
     snapshots: bool = False
     """Also write every policy an evaluation runs (the actor and each :attr:`actor_ema`
     average) to ``snapshots/e<epoch>_<policy>.safetensors`` in the run folder, in the
@@ -373,6 +382,10 @@ class TrainConfig:
             raise ConfigError(f"actor_ema rates must be distinct and in (0, 1], got {list(self.actor_ema)}")
         if self.validation_episodes < 0:
             raise ConfigError(f"validation_episodes must be >= 0 (0 is off), got {self.validation_episodes}")
+        if self.select_by not in SELECT_BY:
+            raise ConfigError(f"unknown select_by {self.select_by!r}; valid: {', '.join(SELECT_BY)}")
+        if self.select_by != "success" and not self.validation_episodes:
+            raise ConfigError("select_by ranks the candidates on the validation set; pass --validation-episodes N")
         if self.validation_episodes and self.validation_seed == self.eval_seed:
             raise ConfigError("validation_seed must differ from eval_seed: the evaluation set must not choose the policy")
         if self.test_episodes < 0:

@@ -70,6 +70,7 @@ class Evaluator:
         coll = np.array([e.collided[: e.length[i], i].sum() for i in range(n)])
         return {
             "eval/success_rate": float(e.success.mean()),
+            "eval/clean_success_rate": float((e.success & (coll == 0)).mean()),
             "eval/collision_rate": float((coll > 0).mean()),
             "eval/collisions_per_episode": float(coll.mean()),
             "eval/episode_length": float(e.length.mean()),

@@ -7,7 +7,7 @@ from pathlib import Path
 
 COLUMNS = [
     "epoch", "env_steps", "updates", "wall_s", "updates_per_s", "planner_s", "demos",
-    "eval/success_rate", "eval/collision_rate", "eval/collisions_per_episode", "eval/episode_length",
+    "eval/success_rate", "eval/clean_success_rate", "eval/collision_rate", "eval/collisions_per_episode", "eval/episode_length",
     "train/success_rate", "losses/critic", "losses/actor", "losses/bc", "charts/q_filter_rate", "charts/alpha",
 ]
 

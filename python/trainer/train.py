@@ -140,10 +140,15 @@ class Trainer:
             out.update({prefix + k.removeprefix("eval/"): v for k, v in res.items()})
             if self.validator is None:
                 continue
-            val = self.validator(self.policy(False, actor))["eval/success_rate"]
-            out["val" + prefix.removeprefix("eval")[:-1] + "/success_rate"] = val
-            if self.selected is None or val >= self.selected["val_success_rate"]:
-                self.selected = {"epoch": self.epoch, "policy": policy_name(prefix), "val_success_rate": val, **{k.removeprefix("eval/"): v for k, v in res.items()}}
+            vres = self.validator(self.policy(False, actor))
+            for k in ("success_rate", "clean_success_rate"):
+                out["val" + prefix.removeprefix("eval")[:-1] + "/" + k] = vres["eval/" + k]
+            score = vres[f"eval/{self.cfg.select_by}_rate"]
+            if self.selected is None or score >= self.selected.get("val_score", self.selected["val_success_rate"]):
+                self.selected = {
+                    "epoch": self.epoch, "policy": policy_name(prefix), "val_success_rate": vres["eval/success_rate"], "val_score": score,
+                    **{k.removeprefix("eval/"): v for k, v in res.items()},
+                }
                 src = self.agent.actor if actor is None else actor
                 self.selected_actor = {k: v.detach().clone() for k, v in src.state_dict().items()}
         if self.selected is not None:
@@ -355,7 +360,7 @@ class Trainer:
         if cfg.export_ema:
             meta["actor_ema"] = cfg.actor_ema[0]
         if self.selected is not None:
-            meta["selected"] = {k: self.selected[k] for k in ("epoch", "policy", "val_success_rate")}
+            meta["selected"] = {k: self.selected[k] for k in ("epoch", "policy", "val_success_rate")} | {"select_by": cfg.select_by}
         ckpt_io.export_actor(self.agent.export_actor(policy), self.dir / "actor.safetensors", meta)
         if cfg.mcap_episodes > 0:
             n = cfg.mcap_episodes

@@ -678,6 +678,61 @@ def test_validation_set_selects_the_exported_policy(tmp_path):
         assert f"| 2 | SAC-silp | {name} | {n} | {np.mean(finals):.1f}" in table, table
 
 
+def test_select_by_clean_success_ranks_reaches_without_a_collision(tmp_path):
+    """``--select-by clean_success``: each row's ``select/...`` columns name the candidate
+    with the best validation clean success so far (the later on ties), the exported actor
+    says which rule chose it, and without a validation set the option is refused."""
+    from safetensors import safe_open
+
+    args = ["--method", "silp", "--actor-ema", "0.5", "--validation-episodes", "8", "--epochs", "6", "--select-by", "clean_success"]
+    train(tmp_path, *args)
+    run = tmp_path / "task2_sac_silp_s0"
+    best = None
+    for r in metrics(run):
+        for name, v in (("actor", "val/"), ("ema0.5", "val_ema0.5/")):
+            assert float(r[v + "clean_success_rate"]) <= float(r[v + "success_rate"])
+            if best is None or float(r[v + "clean_success_rate"]) >= best[2]:
+                best = (r["epoch"], name, float(r[v + "clean_success_rate"]))
+        assert (r["select/epoch"], r["select/policy"], float(r["select/val_score"])) == best
+    with safe_open(str(run / "actor.safetensors"), "pt") as f:
+        meta = json.loads(f.metadata()["selected"])
+    assert meta["select_by"] == "clean_success" and (str(meta["epoch"]), meta["policy"]) == best[:2]
+    p = train(tmp_path / "novalidation", "--select-by", "clean_success", check=False)
+    assert p.returncode != 0 and "--validation-episodes" in p.stderr
+    p = train(tmp_path / "unknown", "--validation-episodes", "8", "--select-by", "reward", check=False)
+    assert p.returncode != 0 and "success, clean_success" in p.stderr
+
+
+def test_clean_success_is_a_reach_without_a_collision():
+    """The evaluation's ``clean_success_rate`` counts the episodes that reach the goal with
+    no collision on the way, as an independent loop over ``silp.Env`` counts them, for the
+    obstacle-blind resolved-rate controller (benches/greedy_reach.py), which often reaches
+    after a collision."""
+    from trainer.evaluate import Evaluator
+
+    robot = silp.Env(task=2, seed=0).robot
+
+    def greedy(o: np.ndarray) -> np.ndarray:
+        dq = np.linalg.lstsq(np.asarray(robot.jacobian(o[:3])), o[12:15] - o[3:6], rcond=None)[0] / 0.125
+        return dq / max(1.0, np.abs(dq).max())
+
+    n = 40
+    res = Evaluator(2, n, 12345, 100, 0.05)(lambda obs: np.stack([greedy(o) for o in obs]))
+    env = silp.Env(task=2, seed=0)
+    reached = clean = 0
+    for k in range(n):
+        obs, hit = env.reset(silp.split_seed(12345, k)), False
+        while True:
+            obs, _, term, trunc, coll, success, _ = env.step(np.clip(greedy(obs), -1, 1))
+            hit |= bool(coll)
+            if term or trunc:
+                break
+        reached += success
+        clean += success and not hit
+    assert res["eval/success_rate"] == reached / n and res["eval/clean_success_rate"] == clean / n
+    assert 0 < clean < reached  # both kinds of reach occur, so the two rates are told apart
+
+
 def test_snapshots_hold_every_evaluated_policy(tmp_path):
     """``--snapshots``: each evaluation writes the actor and each average to
     ``snapshots/e<epoch>_<policy>.safetensors``; a snapshot evaluated again gives its row's
@@ -859,6 +914,8 @@ def test_config_validation():
         TrainConfig(test_episodes=10, validation_episodes=10, test_seed=54321).validate()
     with pytest.raises(ConfigError, match="test_episodes"):
         TrainConfig(test_episodes=-1).validate()
+    with pytest.raises(ConfigError, match="success, clean_success"):
+        TrainConfig(validation_episodes=10, select_by="reward").validate()
     # the test set only evaluates: not part of a run's identity (a finished run may be tested anew)
     assert TrainConfig(test_episodes=1000).identity() == TrainConfig().identity()
     with pytest.raises(ConfigError, match="one of them"):
