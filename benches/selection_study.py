@@ -10,8 +10,9 @@ set). Each pick's test success, clean success and collision rate are reported.
 Usage: python benches/selection_study.py RUN_DIR [RUN_DIR ...] --out DIR
        [--val-episodes 1000] [--val-small 100] [--test-episodes 1000]
 Each run's per-episode results are cached in DIR/<run>.npz (a rerun only plays new
-snapshots); DIR/selection.md gets the table, DIR/test_curves.png the test success of every
-snapshot over the epochs (the test set only describes here; no rule reads it).
+snapshots); DIR/selection.md gets the table, DIR/test_curves.png the test success (top) and
+clean success (bottom) of every snapshot over the epochs (the test set only describes here;
+no rule reads it).
 """
 
 from __future__ import annotations
@@ -104,9 +105,9 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
         k: {"epoch": snaps[j][0], "policy": snaps[j][1], "test": float(test[j]), "test_clean": float(test_clean[j]), "test_collision_rate": float(test_coll[j])}
         for k, j in picks.items()
     }
-    curves: dict[str, list[tuple[int, float]]] = {}
-    for (e, p, _), t in zip(snaps, test):
-        curves.setdefault(p, []).append((e, float(t)))
+    curves: dict[str, list[tuple[int, float, float]]] = {}
+    for (e, p, _), t, c in zip(snaps, test, test_clean):
+        curves.setdefault(p, []).append((e, float(t), float(c)))
     return {"rules": rules, "curves": curves}
 
 
@@ -129,15 +130,18 @@ def write_report(results: dict[str, dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.6), squeeze=False, sharey=True)
-    for ax, r in zip(axes[0], runs):
+    fig, axes = plt.subplots(2, len(runs), figsize=(5 * len(runs), 6.6), squeeze=False, sharey=True, sharex=True)
+    for col, r in enumerate(runs):
         for p, pts in results[r]["curves"].items():
-            e, t = zip(*pts)
-            ax.plot(e, 100 * np.array(t), label=p, lw=1)
-        ax.set_title(r, fontsize=9)
-        ax.set_xlabel("epoch")
-        ax.grid(alpha=0.3)
+            e, t, c = zip(*pts)
+            axes[0][col].plot(e, 100 * np.array(t), label=p, lw=1)
+            axes[1][col].plot(e, 100 * np.array(c), label=p, lw=1)
+        axes[0][col].set_title(r, fontsize=9)
+        axes[1][col].set_xlabel("epoch")
+        for row in axes:
+            row[col].grid(alpha=0.3)
     axes[0][0].set_ylabel("test success, %")
+    axes[1][0].set_ylabel("test clean success (no collision), %")
     axes[0][0].set_ylim(50, 100)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
