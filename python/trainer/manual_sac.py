@@ -96,6 +96,13 @@ def forward(
     return h
 
 
+def take(t: torch.Tensor, rows: slice | torch.Tensor) -> torch.Tensor:
+    """``t[rows]``: a view for a slice, ``index_select`` for row indices (the same rows as
+    advanced indexing, at a fifth of its time for a 256-wide layer: 8-16 against 73-87 us,
+    scratch timing on session 21's Zen 3)."""
+    return t[rows] if isinstance(rows, slice) else t.index_select(0, rows)
+
+
 def backward(
     layers: list[nn.Linear], tape: Tape, d: torch.Tensor, relu_last: bool, weights: bool = True, input_cols: slice | None = None,
     rows: int | slice | torch.Tensor | None = None, gemm: Gemm = TORCH,
@@ -111,13 +118,13 @@ def backward(
     r = slice(None) if rows is None else slice(rows) if isinstance(rows, int) else rows
     grads: list[tuple[torch.Tensor, torch.Tensor]] = []
     if relu_last:
-        d = torch.ops.aten.threshold_backward(d, tape.relu_out[n - 1][r], 0)
+        d = torch.ops.aten.threshold_backward(d, take(tape.relu_out[n - 1], r), 0)
     dx = None
     for k in range(n - 1, -1, -1):
         low = isinstance(layers[k], BF16Linear)
         db_ = d.to(BF16) if low and d.dtype != BF16 else d
         if weights:
-            inp = tape.inputs[k][r]
+            inp = take(tape.inputs[k], r)
             # For a narrow input (the first layer's raw state) MKL's product with a
             # transposed left operand is slow on AVX2 (90 vs 55 us at 256 x 256 x 21,
             # BENCHMARKS.md session 12); the transposed product has the same terms (its float
@@ -127,7 +134,7 @@ def backward(
             grads.append((dw.float(), db.float()) if low else (dw, db))
         if k > 0:
             d = gemm.mm(db_, tape.weights[k])
-            below = tape.relu_out[k - 1][r]
+            below = take(tape.relu_out[k - 1], r)
             if d.dtype != below.dtype:  # a bf16 ReLU output (see forward) keeps d in bf16
                 d = d.float()
             d = torch.ops.aten.threshold_backward(d, below, 0)
@@ -166,14 +173,32 @@ def adam_step(opt: torch.optim.Adam) -> None:
         opt.step()
         return
     sts = [state[p] for p in params]
+    flat = step_views(opt, sts)
+    flat.add_(1)  # every parameter's step count, in one op
     steps = [st["step"] for st in sts]
-    torch._foreach_add_(steps, 1)
     beta1, beta2 = g["betas"]
     torch._fused_adam_(
         params, [p.grad for p in params], [st["exp_avg"] for st in sts], [st["exp_avg_sq"] for st in sts], [], steps,
         amsgrad=False, lr=g["lr"], beta1=beta1, beta2=beta2, weight_decay=g["weight_decay"], eps=g["eps"], maximize=False,
         grad_scale=None, found_inf=None,
     )
+
+
+def step_views(opt: torch.optim.Adam, sts: list[dict]) -> torch.Tensor:
+    """One 1-D tensor whose elements are the parameters' ``step`` tensors of ``opt``: each
+    ``state[p]["step"]`` is made (once, and again whenever the state was replaced, e.g. by
+    ``load_state_dict``) a 0-dim view of its own element, holding the same value, so one
+    ``add_`` on the returned tensor counts a step for all of them. torch's ``_foreach_add_``
+    over a dozen 0-dim CPU tensors takes ~110 us, one ``add_`` ~6 (scratch timing, session
+    21). ``opt.step()``, ``state_dict`` and checkpoints still see one count per parameter."""
+    cached = getattr(opt, "_silp_steps", None)
+    if cached is None or len(cached[1]) != len(sts) or not all(st["step"] is v for st, v in zip(sts, cached[1])):
+        flat = torch.stack([st["step"] for st in sts])
+        views = flat.unbind(0)
+        for st, v in zip(sts, views):
+            st["step"] = v
+        cached = opt._silp_steps = (flat, views)  # type: ignore[attr-defined]
+    return cached[0]
 
 
 def scalar_adam_step(opt: torch.optim.Adam) -> None:
@@ -307,7 +332,7 @@ class ManualSAC:
         for layers, tape, d in zip(self.critics, ctapes, (d1, d2)):
             sel = d.nonzero().squeeze(-1)
             if len(sel):
-                _, dx = backward(layers, tape, d[sel].unsqueeze(-1), relu_last=False, weights=False, input_cols=cols, rows=sel, gemm=self.gemm)
+                _, dx = backward(layers, tape, d.index_select(0, sel).unsqueeze(-1), relu_last=False, weights=False, input_cols=cols, rows=sel, gemm=self.gemm)
                 assert dx is not None
                 da.index_add_(0, sel, dx)
         g_u = da * (1.0 - a * a) + (w * alpha * 2.0) * a
