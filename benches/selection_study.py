@@ -111,6 +111,17 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
     return {"rules": rules, "curves": curves}
 
 
+DIP_FROM = 100
+"""Epoch from which :func:`largest_fall` looks (before it the policies are still learning to reach)."""
+
+
+def largest_fall(curve: list[tuple[int, float, float]], i: int) -> float:
+    """The largest fall, in points, of column ``i`` of a ``(epoch, success, clean)`` curve
+    below its running best, from epoch :data:`DIP_FROM` on: how deep the dip is."""
+    x = 100 * np.array([pt[i] for pt in curve if pt[0] >= DIP_FROM])
+    return float((np.maximum.accumulate(x) - x).max()) if len(x) else 0.0
+
+
 def write_report(results: dict[str, dict], out: Path) -> None:
     rule_names = list(next(iter(results.values()))["rules"])
     runs = list(results)
@@ -123,7 +134,12 @@ def write_report(results: dict[str, dict], out: Path) -> None:
         text = [f"{100 * c['test']:.1f} / {100 * c['test_clean']:.1f} / {100 * c['test_collision_rate']:.1f} (e{c['epoch']} {c['policy']})" if c else "—" for c in cells]
         lines.append(f"| {rule} | " + " | ".join(text) + f" | {100 * np.mean(vals):.2f} / {100 * np.mean(cleans):.2f} / {100 * np.mean(colls):.1f} |")
     head = "Test-set success / clean success (reached, no collision) / collision rate (episodes with a collision), % (epoch and policy picked)"
-    (out / "selection.md").write_text(head + "\n\n" + "\n".join(lines) + "\n")
+    dips = ["| policy | " + " | ".join(runs) + " |", "|---|" + "---:|" * len(runs)]
+    for p in next(iter(results.values()))["curves"]:
+        dips.append(f"| {p} | " + " | ".join(" / ".join(f"{largest_fall(results[r]['curves'][p], i):.1f}" for i in (1, 2)) for r in runs) + " |")
+    dip_head = f"Largest fall below the running best after epoch {DIP_FROM} on the test set, points: success / clean success"
+    (out / "selection.md").write_text(head + "\n\n" + "\n".join(lines) + "\n\n" + dip_head + "\n\n" + "\n".join(dips) + "\n")
+    print("\n".join(dips))
     print("\n".join(lines))
     import matplotlib
 
