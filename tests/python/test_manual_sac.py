@@ -129,6 +129,49 @@ def test_adam_step_is_the_optimisers_own_step_bit_for_bit():
             assert torch.equal(s0["state"][k][name], s1["state"][k][name])
 
 
+def test_adam_step_counts_survive_a_checkpoint_and_opt_step():
+    """The step counts ``adam_step`` keeps as views of one tensor (``step_views``) are still
+    one count per parameter: saved and loaded with ``weights_only=True``, continued by
+    ``adam_step`` and by the optimiser's own ``step()`` in turn, the parameters and every
+    count match an optimiser that only ever ran ``step()``."""
+    import copy
+    import io
+
+    from trainer.manual_sac import adam_step
+
+    torch.manual_seed(2)
+    nets = [torch.nn.Sequential(torch.nn.Linear(5, 8), torch.nn.ReLU(), torch.nn.Linear(8, 2)) for _ in range(2)]
+    nets[1].load_state_dict(nets[0].state_dict())
+    opts = [torch.optim.Adam(n.parameters(), lr=3e-3, fused=True) for n in nets]
+
+    def grads() -> None:
+        gs = [torch.randn_like(p) for p in nets[0].parameters()]
+        for net in nets:
+            for p, g in zip(net.parameters(), gs):
+                p.grad = g.clone()
+
+    for _ in range(4):
+        grads()
+        opts[0].step()
+        adam_step(opts[1])
+    buf = io.BytesIO()
+    torch.save({"net": nets[1].state_dict(), "opt": opts[1].state_dict()}, buf)
+    buf.seek(0)
+    saved = torch.load(buf, weights_only=True)
+    nets[1] = copy.deepcopy(nets[0])
+    nets[1].load_state_dict(saved["net"])
+    opts[1] = torch.optim.Adam(nets[1].parameters(), lr=3e-3, fused=True)
+    opts[1].load_state_dict(saved["opt"])
+    for own in (False, True, False, False, True):
+        grads()
+        opts[0].step()
+        opts[1].step() if own else adam_step(opts[1])
+    for p, q in zip(nets[0].parameters(), nets[1].parameters()):
+        assert torch.equal(p, q)
+    counts = [st["step"].item() for st in opts[1].state.values()]
+    assert counts == [st["step"].item() for st in opts[0].state.values()] == [9.0] * 4
+
+
 def test_scalar_adam_step_is_the_optimisers_own_step_bit_for_bit():
     """SAC's temperature optimiser (plain Adam over one scalar): the same bits as ``step()``."""
     from trainer.manual_sac import scalar_adam_step
