@@ -10,7 +10,8 @@ set). Each pick's test success, clean success and collision rate are reported.
 Usage: python benches/selection_study.py RUN_DIR [RUN_DIR ...] --out DIR
        [--val-episodes 1000] [--val-small 100] [--test-episodes 1000]
 Each run's per-episode results are cached in DIR/<run>.npz (a rerun only plays new
-snapshots); DIR/selection.md gets the table, DIR/test_curves.png the test success (top) and
+snapshots); DIR/selection.md gets the table and each policy's dip (its largest fall below its
+running best from epoch 100 on, in success and in clean success), DIR/test_curves.png the test success (top) and
 clean success (bottom) of every snapshot over the epochs (the test set only describes here;
 no rule reads it).
 """
