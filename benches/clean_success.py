@@ -46,12 +46,7 @@ def main() -> None:
         policies += [(policy_name(f"eval_ema{r}/"), agent.export_actor(e)) for r, e in zip(cfg.actor_ema, agent.actor_emas)]
         policies.append(("exported", ckpt_io.load_actor(run / "actor.safetensors")))
         for name, actor in policies:
-
-            def act(obs: np.ndarray, actor=actor) -> np.ndarray:
-                with torch.no_grad():
-                    return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
-
-            res = ev(act)
+            res = ev(ckpt_io.actor_policy(actor))
             line = {"run": str(run), "policy": name, "episodes": len(ev.draws), "seed": a.seed,
                     **{k: round(res["eval/" + k], 4) for k in ("success_rate", "clean_success_rate", "collision_rate")}}
             by_policy.setdefault(name, []).append(line)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trainer.checkpoint import load_actor
+from trainer.checkpoint import actor_policy, load_actor
 from trainer.evaluate import Evaluator
 
 
@@ -39,10 +39,7 @@ def main() -> None:
                 last = list(csv.DictReader(f))[-1]
             actor = load_actor(actor_path)
 
-            def pol(obs: np.ndarray) -> np.ndarray:
-                with torch.no_grad():
-                    return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
-
+            pol = actor_policy(actor)
             res = {}
             for reach in (False, True):
                 key = (cfg["task"], a.episodes, cfg["eval_seed"], cfg["max_steps"], cfg["success_radius"], reach)

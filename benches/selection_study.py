@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trainer.checkpoint import load_actor
+from trainer.checkpoint import actor_policy, load_actor
 from trainer.evaluate import Evaluator
 from trainer.logs import ema_prefix, policy_name
 from trainer.rollout import run_episodes
@@ -52,13 +52,7 @@ def snapshots(run: Path, ema_rates: list[float]) -> list[tuple[int, str, Path]]:
 def play(ev: Evaluator, path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Per-episode success, and whether the episode had a collision, of the policy at
     ``path`` on ``ev``'s draws."""
-    actor = load_actor(path)
-
-    def pol(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
-
-    e = run_episodes(ev.venv, ev.seed, pol, ev.draws)
+    e = run_episodes(ev.venv, ev.seed, actor_policy(load_actor(path)), ev.draws)
     collided = np.array([e.collided[: e.length[i], i].any() for i in range(len(e.length))])
     return e.success.copy(), collided
 

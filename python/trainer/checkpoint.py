@@ -103,6 +103,17 @@ def load_actor(path: str | Path) -> torch.nn.Module:
     return actor.eval()
 
 
+def actor_policy(actor: torch.nn.Module):
+    """``actor`` (e.g. from :func:`load_actor`) as the batched policy the rollouts take:
+    float64 states ``(n, obs_dim)`` in, its deterministic float64 actions out, no autograd."""
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
+
+    return policy
+
+
 def load_agent(run_dir: str | Path):
     """The config and the agent (actor, critics, normaliser) of a run folder's last
     checkpoint, for probes and analysis; errors as :func:`load`."""

@@ -81,10 +81,7 @@ class EvalConfig:
 
 def eval_main(argv: list[str] | None = None) -> int:
     cfg = tyro.cli(EvalConfig, args=argv)
-    import numpy as np
-    import torch
-
-    from trainer.checkpoint import CheckpointError, load_actor
+    from trainer.checkpoint import CheckpointError, actor_policy, load_actor
     from trainer.evaluate import Evaluator
 
     try:
@@ -93,9 +90,7 @@ def eval_main(argv: list[str] | None = None) -> int:
         print(f"silp-eval: {e}", file=sys.stderr)
         return 2
 
-    def pol(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
+    pol = actor_policy(actor)
 
     import silp
 

@@ -4,10 +4,9 @@ trained policies for the BC baseline."""
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 import silp
-from trainer.checkpoint import load_actor
+from trainer.checkpoint import actor_policy, load_actor
 from trainer.config import TrainConfig
 from trainer.rollout import Episodes, run_episodes
 
@@ -80,11 +79,7 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
             if rounds > 1000:
                 raise RuntimeError(f"policy {path} produced only {got} of {share} demo transitions in 1000 rounds of 50 episodes")
 
-            def pol(obs: np.ndarray) -> np.ndarray:
-                with torch.no_grad():
-                    return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
-
-            e = run_episodes(venv, silp.split_seed(cfg.seed + 7919 * k, rounds), pol)
+            e = run_episodes(venv, silp.split_seed(cfg.seed + 7919 * k, rounds), actor_policy(actor))
             for i in np.flatnonzero(e.success):
                 ep = e.episode(i)[:5]
                 parts.append(ep)
