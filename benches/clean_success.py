@@ -26,13 +26,27 @@ from trainer.evaluate import Evaluator
 from trainer.logs import policy_name
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def run_set_parser(doc: str) -> argparse.ArgumentParser:
+    """The options of a script that plays the final policies of several runs on one shared
+    episode set: the run folders, ``--episodes``, ``--seed`` (the trainer's test set by
+    default) and ``--out``."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
     p.add_argument("runs", type=Path, nargs="+")
     p.add_argument("--episodes", type=int, default=1000)
     p.add_argument("--seed", type=int, default=2021)
     p.add_argument("--out", type=Path, default=None)
-    a = p.parse_args()
+    return p
+
+
+def final_policies(cfg, agent) -> list[tuple[str, torch.nn.Module]]:
+    """The final actor and each actor average of a run's last checkpoint, by policy name."""
+    return [("actor", agent.export_actor())] + [
+        (policy_name(f"eval_ema{r}/"), agent.export_actor(e)) for r, e in zip(cfg.actor_ema, agent.actor_emas)
+    ]
+
+
+def main() -> None:
+    a = run_set_parser(__doc__).parse_args()
     torch.set_num_threads(1)
     evaluators: dict[tuple, Evaluator] = {}
     by_policy: dict[str, list[dict]] = {}
@@ -42,9 +56,7 @@ def main() -> None:
         if key not in evaluators:
             evaluators[key] = Evaluator(cfg.task, a.episodes, a.seed, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit)
         ev = evaluators[key]
-        policies = [("actor", agent.export_actor())]
-        policies += [(policy_name(f"eval_ema{r}/"), agent.export_actor(e)) for r, e in zip(cfg.actor_ema, agent.actor_emas)]
-        policies.append(("exported", ckpt_io.load_actor(run / "actor.safetensors")))
+        policies = final_policies(cfg, agent) + [("exported", ckpt_io.load_actor(run / "actor.safetensors"))]
         for name, actor in policies:
             res = ev(ckpt_io.actor_policy(actor))
             line = {"run": str(run), "policy": name, "episodes": len(ev.draws), "seed": a.seed,

@@ -18,17 +18,19 @@ that fail them, one bar group per policy kind) there.
 
 from __future__ import annotations
 
-import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from trainer import checkpoint as ckpt_io
-from trainer.evaluate import Evaluator
-from trainer.rollout import run_episodes
-from trainer.logs import policy_name
+sys.path.insert(0, str(Path(__file__).parent))
+from clean_success import final_policies, run_set_parser  # noqa: E402
+
+from trainer import checkpoint as ckpt_io  # noqa: E402
+from trainer.evaluate import Evaluator  # noqa: E402
+from trainer.rollout import run_episodes  # noqa: E402
 
 
 def overlap(fails: np.ndarray, draws: tuple[int, ...]) -> dict:
@@ -70,12 +72,7 @@ def plot(summary: dict[str, dict], path: Path) -> None:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("runs", type=Path, nargs="+")
-    p.add_argument("--episodes", type=int, default=1000)
-    p.add_argument("--seed", type=int, default=2021)
-    p.add_argument("--out", type=Path, default=None)
-    a = p.parse_args()
+    a = run_set_parser(__doc__).parse_args()
     torch.set_num_threads(1)
     ev: Evaluator | None = None
     key = None
@@ -87,9 +84,7 @@ def main() -> None:
             ev, key = Evaluator(cfg.task, a.episodes, a.seed, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit), run_key
         elif run_key != key:
             raise SystemExit(f"{run}: evaluated on another episode set than {a.runs[0]} (task, T, radius, reachable, exit {run_key} vs {key})")
-        policies = [("actor", agent.export_actor())]
-        policies += [(policy_name(f"eval_ema{r}/"), agent.export_actor(e)) for r, e in zip(cfg.actor_ema, agent.actor_emas)]
-        for name, actor in policies:
+        for name, actor in final_policies(cfg, agent):
             e = run_episodes(ev.venv, ev.seed, ckpt_io.actor_policy(actor), ev.draws if ev.reachable_only else None)
             failed = ~e.success
             fails.setdefault(name, []).append(failed)
