@@ -45,6 +45,16 @@ def final_policies(cfg, agent) -> list[tuple[str, torch.nn.Module]]:
     ]
 
 
+def episode_set_key(cfg) -> tuple:
+    """What decides the episodes a run's evaluation plays, besides their number and seed."""
+    return (cfg.task, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, cfg.workspace_exit)
+
+
+def episode_set(cfg, episodes: int, seed: int) -> Evaluator:
+    """``episodes`` episodes of seed ``seed`` as the run of ``cfg`` evaluates them."""
+    return Evaluator(cfg.task, episodes, seed, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit)
+
+
 def main() -> None:
     a = run_set_parser(__doc__).parse_args()
     torch.set_num_threads(1)
@@ -52,9 +62,9 @@ def main() -> None:
     by_policy: dict[str, list[dict]] = {}
     for run in a.runs:
         cfg, agent = ckpt_io.load_agent(run)
-        key = (cfg.task, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, cfg.workspace_exit)
+        key = episode_set_key(cfg)
         if key not in evaluators:
-            evaluators[key] = Evaluator(cfg.task, a.episodes, a.seed, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit)
+            evaluators[key] = episode_set(cfg, a.episodes, a.seed)
         ev = evaluators[key]
         policies = final_policies(cfg, agent) + [("exported", ckpt_io.load_actor(run / "actor.safetensors"))]
         for name, actor in policies:

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from clean_success import final_policies, run_set_parser  # noqa: E402
+from clean_success import episode_set, episode_set_key, final_policies, run_set_parser  # noqa: E402
 
 from trainer import checkpoint as ckpt_io  # noqa: E402
 from trainer.evaluate import Evaluator  # noqa: E402
@@ -79,9 +79,9 @@ def main() -> None:
     fails: dict[str, list[np.ndarray]] = {}
     for run in a.runs:
         cfg, agent = ckpt_io.load_agent(run)
-        run_key = (cfg.task, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, cfg.workspace_exit)
+        run_key = episode_set_key(cfg)
         if ev is None:
-            ev, key = Evaluator(cfg.task, a.episodes, a.seed, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit), run_key
+            ev, key = episode_set(cfg, a.episodes, a.seed), run_key
         elif run_key != key:
             raise SystemExit(f"{run}: evaluated on another episode set than {a.runs[0]} (task, T, radius, reachable, exit {run_key} vs {key})")
         for name, actor in final_policies(cfg, agent):
