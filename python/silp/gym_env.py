@@ -80,10 +80,10 @@ class SilpReachEnv(gym.Env):
     """The UR5e reaching task of SILP as a goal-conditioned gymnasium env.
 
     Args:
-        task: 1, 2 or 3 (the paper's tasks).
+        task: 1, 2 or 3 (the paper's tasks), or "task2-wide" / "task3-wide".
         render_mode: not supported (use the ``silp-env`` CLI's MCAP output), must be None.
         **kwargs: forwarded to ``silp.Env`` (max_steps, success_radius, action_mode,
-            tool_length, urdf, recovery_tries).
+            tool_length, urdf, workspace_exit, collision_handling, recovery_tries).
     """
 
     metadata = {"render_modes": []}
@@ -112,7 +112,7 @@ class SilpReachEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         state, reward, terminated, truncated, collided, success, clipped = self._env.step(action)
-        info = {"is_success": success, "collided": collided, "clipped": clipped}
+        info = {"is_success": success, "collided": collided, "clipped": clipped, "executed_action": self._env.last_action}
         return _split(state), reward, terminated, truncated, info
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
@@ -165,7 +165,7 @@ class SilpVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, dict]:
         obs, reward, terminated, truncated, collided, final_obs = self._venv.step(actions)
         done = terminated | truncated
-        infos: dict[str, Any] = {"is_success": terminated.copy(), "collided": collided.copy()}
+        infos: dict[str, Any] = {"is_success": terminated & ~collided, "collided": collided.copy()}
         if done.any():
             infos["final_obs"] = _split(final_obs.copy())
             infos["_final_obs"] = done.copy()

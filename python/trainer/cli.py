@@ -11,7 +11,7 @@ from pathlib import Path
 
 import tyro
 
-from trainer.config import ConfigError, TrainConfig
+from trainer.config import ConfigError, TrainConfig, preset_config, split_preset
 
 SUBCOMMANDS = {
     "sweep": "trainer.sweep",
@@ -27,9 +27,16 @@ def train_main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS:
         return importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:])
+    try:
+        preset, argv = split_preset(argv)
+        default = preset_config(preset) if preset else None
+    except ConfigError as e:
+        print(f"silp-train: {e}", file=sys.stderr)
+        return 2
     cfg = tyro.cli(
-        TrainConfig, args=argv,
+        TrainConfig, args=argv, default=default,
         description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task. "
+        "--preset paper (the paper's method as written) or --preset best (ours) sets the starting values. "
         "Subcommands: silp-train sweep|report|planning-time|dynamic --help.",
     )
     from trainer.checkpoint import CheckpointError
@@ -55,8 +62,8 @@ class EvalConfig:
 
     policy: Path
     """The actor .safetensors written by silp-train."""
-    task: int = 2
-    """Paper task: 1, 2 or 3."""
+    task: str = "2"
+    """Task: 1, 2, 3, or task2-wide / task3-wide (the obstacle anywhere in the workspace)."""
     episodes: int = 100
     """Episodes in the evaluation set."""
     seed: int = 12345
@@ -69,6 +76,8 @@ class EvalConfig:
     """Goal tolerance (m)."""
     workspace_exit: str = "collision"
     """What a motion out of the workspace does: collision or stay (silp-train's workspace_exit)."""
+    collision_handling: str = "store"
+    """What follows a collision: store, skip, terminate or in-step (silp-train's collision_handling)."""
     mcap: Path | None = None
     """Also write the first 10 evaluation episodes to this MCAP file."""
     scenario: str = "static"
@@ -96,7 +105,7 @@ def eval_main(argv: list[str] | None = None) -> int:
 
     scene = {
         "scenario": cfg.scenario, "safety_filter": cfg.safety_filter, "safety_margin": cfg.safety_margin,
-        "workspace_exit": cfg.workspace_exit,
+        "workspace_exit": cfg.workspace_exit, "collision_handling": cfg.collision_handling,
     }
     try:
         ev = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius, cfg.reachable_only, **scene)

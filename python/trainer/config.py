@@ -15,6 +15,8 @@ HINDSIGHT = ("final", "closest", "random")
 PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
 WORKSPACE_EXITS = ("collision", "stay")
+COLLISION_HANDLINGS = ("store", "skip", "terminate", "in-step")
+OBSTACLE_REGIONS = ("authors", "wide")
 UPDATE_IMPLS = ("auto", "manual", "autograd")
 GEMM_BACKENDS = ("auto", "torch", "openblas")
 PRM_STARTS = ("start", "final", "both")
@@ -28,11 +30,51 @@ LEGACY = {
     "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
     "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
     "actor_ema": [], "export_ema": False, "validation_episodes": 0, "validation_seed": 54321,
-    "select_by": "success",
+    "select_by": "success", "collision_handling": "in-step", "obstacle_region": "wide",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
 by default now, but runs from before it existed had no such input)."""
+
+
+PRESETS: dict[str, dict] = {
+    "paper": {"goal_delta": False, "silp_finish_radius": 0.0},
+    "best": {
+        "stay_fraction": 0.1, "prm_demos": 100, "prm_demos_from": "both", "q_filter_return": "finish",
+        "success_radius": 0.03, "eval_success_radius": 0.05, "actor_ema": (0.005, 0.001, 0.0002),
+        "validation_episodes": 1000, "test_episodes": 1000,
+    },
+}
+"""Named starting points for a run, applied over the defaults before the command line:
+``paper`` is the paper's method as written (no goal-offset input, no goal-completion demos;
+every other default is already the paper's or its authors' reading), ``best`` our best
+configuration on Task 2 (the defaults' goal offset and goal-completion demos, plus zero-action
+rows, PRM demos for missed episodes, a 3 cm training ball, running averages of the actor and
+the validation-selected export; docs/DESIGN.md "Trainer" names each addition)."""
+
+
+def preset_config(name: str, **overrides) -> "TrainConfig":
+    """The :data:`PRESETS` entry ``name`` as a config, with ``overrides`` on top."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
+    return TrainConfig(**{**PRESETS[name], **overrides})
+
+
+def split_preset(argv: list[str]) -> tuple[str | None, list[str]]:
+    """``--preset NAME`` (or ``--preset=NAME``) taken out of ``argv``: (NAME or None, the rest)."""
+    rest: list[str] = []
+    name = None
+    it = iter(argv)
+    for a in it:
+        if a == "--preset":
+            name = next(it, None)
+            if name is None:
+                raise ConfigError(f"--preset needs a name; valid: {', '.join(PRESETS)}")
+        elif a.startswith("--preset="):
+            name = a.split("=", 1)[1]
+        else:
+            rest.append(a)
+    return name, rest
 
 
 def manual_supported(cfg: "TrainConfig") -> bool:
@@ -51,6 +93,10 @@ class TrainConfig:
 
     task: int = 2
     """Paper task: 1, 2 or 3."""
+    obstacle_region: str = "authors"
+    """Where Tasks 2 and 3 draw the obstacle centre: ``authors`` (x in [0.3, 0.7], y in
+    [0.1, 0.4], SILP+ §4.1; the env's ``task2`` / ``task3``) or ``wide`` (anywhere in the
+    workspace, our first reading; the env's ``task2-wide`` / ``task3-wide``)."""
     algo: str = "sac"
     """Off-policy algorithm: sac or ddpg."""
     method: str = "silp"
@@ -72,6 +118,13 @@ class TrainConfig:
     does, in training and evaluation: ``collision`` (-10, stepped back, random recovery; our
     first reading of the paper) or ``stay`` (refused: the arm stays, the usual reward, not a
     collision). docs/DESIGN.md "MDP"."""
+    collision_handling: str = "store"
+    """What follows a colliding step, in training and evaluation (SILP+ §4.3): ``store``
+    (type-2, the authors' choice: the next steps execute random actions until one is
+    collision-free, each a real, stored step; the collision rows are stored), ``skip``
+    (type-1: the same steps, collision rows not stored), ``terminate`` (type-0: the episode
+    ends) or ``in-step`` (our first reading: the random continuation is found inside the
+    colliding step, for free). docs/DESIGN.md "MDP"."""
     batch_size: int = 256
     """Transitions per update (paper: 256)."""
     demo_batch: int = 32
@@ -295,6 +348,20 @@ class TrainConfig:
         return self.run_name or f"task{self.task}_{self.algo}_{self.method}_s{self.seed}"
 
     @property
+    def env_task(self) -> int | str:
+        """The ``task`` argument of ``silp.Env`` / ``VecEnv`` for :attr:`task` and
+        :attr:`obstacle_region`."""
+        return f"task{self.task}-wide" if self.obstacle_region == "wide" else self.task
+
+    def step_kwargs(self) -> dict:
+        """The step settings every env of the run gets (training, evaluation, demos, MCAP)."""
+        return {"workspace_exit": self.workspace_exit, "collision_handling": self.collision_handling}
+
+    def env_kwargs(self) -> dict:
+        """:attr:`env_task` and :meth:`step_kwargs`, as keyword arguments of ``silp.Env``."""
+        return {"task": self.env_task, **self.step_kwargs()}
+
+    @property
     def eval_radius(self) -> float:
         """The goal radius evaluation uses (:attr:`eval_success_radius`, else :attr:`success_radius`)."""
         return self.success_radius if self.eval_success_radius is None else self.eval_success_radius
@@ -326,6 +393,12 @@ class TrainConfig:
             raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
         if self.workspace_exit not in WORKSPACE_EXITS:
             raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
+        if self.collision_handling not in COLLISION_HANDLINGS:
+            raise ConfigError(f"unknown collision_handling {self.collision_handling!r}; valid: {', '.join(COLLISION_HANDLINGS)}")
+        if self.obstacle_region not in OBSTACLE_REGIONS:
+            raise ConfigError(f"unknown obstacle_region {self.obstacle_region!r}; valid: {', '.join(OBSTACLE_REGIONS)}")
+        if self.obstacle_region == "wide" and self.task == 1:
+            raise ConfigError("obstacle_region wide is a variant of Tasks 2 and 3; Task 1 has its own obstacle region")
         if self.update_impl not in UPDATE_IMPLS:
             raise ConfigError(f"unknown update_impl {self.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
         if self.update_impl == "manual" and not manual_supported(self):
@@ -367,6 +440,8 @@ class TrainConfig:
             raise ConfigError(f"stay_fraction must be in [0, 1], got {self.stay_fraction}")
         if self.stay_fraction > 0 and self.n_step > 1:
             raise ConfigError("stay_fraction > 0 needs one-step targets (n_step 1): its rows are not consecutive")
+        if self.collision_handling == "skip" and self.n_step > 1:
+            raise ConfigError("collision_handling skip leaves gaps in the stored episodes; it needs one-step targets (n_step 1)")
         if self.n_step < 1:
             raise ConfigError(f"n_step must be at least 1, got {self.n_step}")
         if self.n_step > 1 and self.method == "her":

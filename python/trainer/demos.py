@@ -69,7 +69,7 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
     share = int(np.ceil(cfg.bc_demos / len(cfg.bc_policies)))
     parts: list[tuple[np.ndarray, ...]] = []
     venv = silp.VecEnv(
-        task=cfg.task, num_envs=50, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius, workspace_exit=cfg.workspace_exit,
+        num_envs=50, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius, **cfg.env_kwargs(),
     )
     for k, path in enumerate(cfg.bc_policies):
         actor = load_actor(path)
@@ -107,7 +107,7 @@ class PrmDemos:
         self.cfg = cfg
         # No step limit but the path's own length: a path longer than an episode still
         # teaches each of its steps.
-        self.env = silp.Env(task=cfg.task, max_steps=1_000_000, success_radius=cfg.success_radius, workspace_exit=cfg.workspace_exit)
+        self.env = silp.Env(max_steps=1_000_000, success_radius=cfg.success_radius, **cfg.env_kwargs())
         self.paths_found = 0
         self.paths_kept = 0
 

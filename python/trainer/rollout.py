@@ -16,10 +16,13 @@ Policy = Callable[[np.ndarray], np.ndarray]
 class Episodes:
     """The first episode of each of N envs, as padded (T, N, ...) arrays plus lengths.
 
-    ``next_obs`` is the state the transition led to for learning: the stepped-back state
-    (= ``obs``) when the step collided, since the env put the arm back; ``visited`` is
-    the sequence of states the arm was actually in (length + 1 rows), which the SILP
-    planner turns into a roadmap.
+    ``act`` is the action each step executed (``VecEnv.executed_actions``): the policy's,
+    clipped, or the env's random one on a recovery step after a collision. ``next_obs`` is
+    the state the transition led to for learning: the stepped-back state (= ``obs``) when
+    the step collided, since the env put the arm back; ``visited`` is the sequence of
+    states the arm was actually in (length + 1 rows), which the SILP planner turns into a
+    roadmap. ``success``: the episode ended in the goal ball (under the ``terminate``
+    collision handling a collision also ends it, as a failure).
     """
 
     obs: np.ndarray
@@ -65,13 +68,13 @@ def run_episodes(venv: silp.VecEnv, seed: int, policy: Policy, draws: Sequence[i
         o2, r, term, trunc, coll, fin = venv.step(a)
         finished = term | trunc
         after = np.where(finished[:, None], fin, o2)
-        e.obs[t], e.act[t], e.rew[t] = obs, a, r
+        e.obs[t], e.act[t], e.rew[t] = obs, venv.executed_actions(), r
         e.next_obs[t] = np.where(coll[:, None], obs, after)
         e.done[t] = term
         e.collided[t] = coll
         e.visited[t + 1] = after
         e.length[active] += 1
-        e.success[active & term] = True
+        e.success[active & term & ~coll] = True
         active &= ~finished
         obs = o2.copy()
         if not active.any():

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from trainer.backends import BACKENDS, BackendError, LocalBackend, RayBackend, RunResult, RunSpec, now
-from trainer.config import ALGOS, METHODS, ConfigError, TrainConfig
+from trainer.config import ALGOS, METHODS, ConfigError, TrainConfig, preset_config, split_preset
 from trainer.runstate import CONFLICT, FINISHED, RESUME, last_row, run_state
 
 TASKS = (1, 2, 3)
@@ -312,7 +312,9 @@ def base_config(overrides: list[str]) -> TrainConfig:
                 raise SweepError(f"--{key} is set by the sweep for each run; use --tasks, --algos, --methods, --seeds, --first-seed or --out")
     import tyro
 
-    return tyro.cli(TrainConfig, args=overrides, prog="silp-train")  # its --help lists these settings
+    preset, overrides = split_preset(overrides)
+    default = preset_config(preset) if preset else None
+    return tyro.cli(TrainConfig, args=overrides, default=default, prog="silp-train")  # its --help lists these settings
 
 
 def main(argv: list[str]) -> int:

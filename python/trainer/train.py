@@ -60,16 +60,15 @@ class Trainer:
         self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
         self.prm_demos = PrmDemos(cfg) if cfg.prm_demos else None
         self.venv = silp.VecEnv(
-            task=cfg.task, num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
-            workspace_exit=cfg.workspace_exit,
+            num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius, **cfg.env_kwargs(),
         )
         self.evaluator = Evaluator(
-            cfg.task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
-            workspace_exit=cfg.workspace_exit,
+            cfg.env_task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
+            **cfg.step_kwargs(),
         )
         self.validator = None if not cfg.validation_episodes else Evaluator(
-            cfg.task, cfg.validation_episodes, cfg.validation_seed, cfg.max_steps, cfg.eval_radius,
-            reachable_only=cfg.eval_reachable_only, workspace_exit=cfg.workspace_exit,
+            cfg.env_task, cfg.validation_episodes, cfg.validation_seed, cfg.max_steps, cfg.eval_radius,
+            reachable_only=cfg.eval_reachable_only, **cfg.step_kwargs(),
         )
         self.selected: dict | None = None
         self.selected_actor: dict[str, torch.Tensor] | None = None
@@ -196,6 +195,9 @@ class Trainer:
         stay_rng = np.random.default_rng(silp.split_seed(cfg.seed ^ 0x57A7, self.epoch))
         for i in range(len(e.length)):
             episode = e.episode(i)
+            if cfg.collision_handling == "skip":  # SILP+ type-1: collision rows are not stored
+                keep = ~episode[5]
+                episode = tuple(x[keep] for x in episode)
             self.buffer.add_episode(*episode)
             if cfg.stay_fraction > 0:
                 self.buffer.add_episode(*stay_rows(episode[0], cfg.stay_fraction, stay_rng, cfg.success_radius))
@@ -334,8 +336,8 @@ class Trainer:
         writes the same numbers."""
         cfg = self.cfg
         ev = Evaluator(
-            cfg.task, cfg.test_episodes, cfg.test_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
-            workspace_exit=cfg.workspace_exit,
+            cfg.env_task, cfg.test_episodes, cfg.test_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
+            **cfg.step_kwargs(),
         )
         policies = [(on_test_set(prefix), actor) for prefix, actor in self.candidates()]
         if self.selected_actor is not None:
@@ -365,8 +367,7 @@ class Trainer:
         if cfg.mcap_episodes > 0:
             n = cfg.mcap_episodes
             silp.record_mcap(
-                str(self.dir / "policy.mcap"), self.policy(False, policy), task=cfg.task,
-                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.eval_radius,
-                workspace_exit=cfg.workspace_exit,
-                draws=list(reachable_draws(cfg.task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
+                str(self.dir / "policy.mcap"), self.policy(False, policy),
+                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.eval_radius, **cfg.env_kwargs(),
+                draws=list(reachable_draws(cfg.env_task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
             )

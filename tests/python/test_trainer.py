@@ -83,6 +83,24 @@ def test_unknown_names_list_valid_ones(tmp_path):
     assert p.returncode != 0 and "sac, ddpg" in p.stderr
 
 
+def test_presets_set_the_paper_method_and_ours_under_the_command_line(tmp_path):
+    """``--preset paper`` turns our two default additions off; ``--preset best`` sets every
+    value of PRESETS["best"]; flags after it still win."""
+    from trainer.config import PRESETS
+    from trainer.sweep import base_config
+
+    train(tmp_path, "--preset", "paper", "--method", "baseline", "--epochs", "1", "--run-name", "paper")
+    cfg = json.loads((tmp_path / "paper" / "config.json").read_text())
+    assert (cfg["goal_delta"], cfg["silp_finish_radius"], cfg["stay_fraction"], cfg["actor_ema"]) == (False, 0.0, 0.0, [])
+    assert (cfg["collision_handling"], cfg["obstacle_region"], cfg["success_radius"]) == ("store", "authors", 0.05)
+    best = base_config(["--preset=best", "--success-radius", "0.04"])
+    for k, v in PRESETS["best"].items():
+        assert getattr(best, k) == (0.04 if k == "success_radius" else v), k
+    assert best.goal_delta and best.silp_finish_radius == 0.15
+    p = train(tmp_path, "--preset", "ours", check=False)
+    assert p.returncode == 2 and "paper, best" in p.stderr
+
+
 def test_bc_loss_zero_where_filter_zero():
     pi = torch.tensor([[0.1, 0.2, 0.3], [0.5, -0.5, 0.0], [1.0, 1.0, 1.0]])
     a = torch.tensor([[0.0, 0.0, 0.0], [0.5, 0.5, 0.5], [0.0, 1.0, 1.0]])

@@ -2,11 +2,13 @@
 //!
 //! Step semantics: the action (in `[−1, 1]^3`) moves the active joints by `0.125·a` rad,
 //! saturating at the joint limits. If the new configuration collides with the table or
-//! the obstacle, or the TCP leaves the workspace, the step is a collision: reward −10, the
-//! arm is put back where it was, and the env executes a random collision-free action to
-//! continue (the paper: "we reset the agent and the environment one step back and
-//! randomly select a valid action"). With [`WorkspaceExit::Stay`] a motion that only
-//! leaves the workspace is refused instead: the arm stays, the reward is the usual one.
+//! the obstacle, or the TCP leaves the workspace, the step is a collision: reward −10 and
+//! the arm is put back where it was (the paper: "we reset the agent and the environment
+//! one step back and randomly select a valid action"). What follows is the
+//! [`CollisionHandling`]: by default (SILP+'s type-2) the next steps execute random actions
+//! until one is collision-free, each a real step of the episode. With
+//! [`WorkspaceExit::Stay`] a motion that only leaves the workspace is refused instead: the
+//! arm stays, the reward is the usual one.
 //! Reaching within `err` of the goal gives +1 and ends the episode; otherwise the reward
 //! is `−|ee − g|`. After `max_steps` steps the episode is truncated.
 //!
@@ -21,6 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use silp_kin::{RobotModel, STATE_DIM};
 
 use crate::collision::ArmCollision;
+use crate::collision_handling::CollisionHandling;
 use crate::error::{EnvError, Result};
 use crate::reward::RewardConfig;
 use crate::safety_filter::{FilterOutcome, Filtered, SafetyFilter, SafetyFilterConfig};
@@ -62,7 +65,10 @@ pub struct EnvConfig {
     pub workspace_exit: WorkspaceExit,
     /// Out-of-range action handling.
     pub action_mode: ActionMode,
-    /// Random actions tried to find a collision-free continuation after a collision.
+    /// What follows a colliding step (default SILP+'s type-2, [`CollisionHandling::Store`]).
+    pub collision_handling: CollisionHandling,
+    /// With [`CollisionHandling::InStep`]: random actions tried inside the colliding step
+    /// to find a collision-free continuation.
     pub recovery_tries: u32,
     /// Flange→TCP length (m); `None` keeps the URDF's 0.235.
     pub tool_length: Option<f64>,
@@ -83,6 +89,7 @@ impl Default for EnvConfig {
             workspace: WORKSPACE,
             workspace_exit: WorkspaceExit::default(),
             action_mode: ActionMode::Clip,
+            collision_handling: CollisionHandling::default(),
             recovery_tries: 100,
             tool_length: None,
             urdf: None,
@@ -151,7 +158,14 @@ pub struct StepInfo {
     pub success: bool,
     /// The action was clipped to `[−1, 1]`.
     pub clipped: bool,
-    /// After a collision: the random action executed to continue, if one was found.
+    /// The action the step executed: the commanded one (clipped), a random recovery
+    /// action (see `recovery`), or what the safety filter made of either.
+    pub action: [f64; 3],
+    /// The step followed a collision and executed a random action instead of the commanded
+    /// one ([`CollisionHandling::Store`] and [`CollisionHandling::Skip`]).
+    pub recovery: bool,
+    /// With [`CollisionHandling::InStep`], after a collision: the random action executed
+    /// inside the step to continue, if one was found.
     pub recovery_action: Option<[f64; 3]>,
     /// With the safety filter on: what it did (its `action` is the one executed).
     pub filter: Option<Filtered>,
@@ -185,6 +199,8 @@ pub struct ReachEnv {
     scene: Option<Scene>,
     t: u32,
     done: bool,
+    /// The last step collided: the next one executes a random action (type-1/2).
+    recovering: bool,
     filter_stats: FilterStats,
 }
 
@@ -209,6 +225,7 @@ impl ReachEnv {
             scene: None,
             t: 0,
             done: true,
+            recovering: false,
             filter_stats: FilterStats::default(),
         }
     }
@@ -248,6 +265,11 @@ impl ReachEnv {
     /// Whether the episode has ended.
     pub fn is_done(&self) -> bool {
         self.done
+    }
+    /// Whether the next step will execute a random recovery action (the last one collided
+    /// under [`CollisionHandling::Store`] or [`CollisionHandling::Skip`]).
+    pub fn is_recovering(&self) -> bool {
+        self.recovering
     }
     /// Safety filter counts since construction (all zero when the filter is off).
     pub fn filter_stats(&self) -> FilterStats {
@@ -311,6 +333,7 @@ impl ReachEnv {
         self.episode = Some(ep);
         self.t = 0;
         self.done = false;
+        self.recovering = false;
     }
 
     /// Writes the 15-d state `(j1..j3, ee, obstacle box, goal)` into `out[..15]`.
@@ -404,6 +427,10 @@ impl ReachEnv {
             ..StepInfo::default()
         };
         let mut a = *a;
+        if self.recovering {
+            a = std::array::from_fn(|_| self.rng.random_range(-1.0..=1.0));
+            info.recovery = true;
+        }
         if let Some(cfg) = self.cfg.safety_filter {
             let f = SafetyFilter { cfg }.filter(
                 &self.arm,
@@ -422,8 +449,11 @@ impl ReachEnv {
                 FilterOutcome::Unchanged => {}
             }
         }
+        info.action = a;
         let next = self.robot().step_joints(&self.joints, &a);
         self.t += 1;
+        let handling = self.cfg.collision_handling;
+        self.recovering = false;
         match self.classify(&next, &scene.obstacle) {
             Motion::Free(ee) => {
                 self.joints = next;
@@ -437,7 +467,13 @@ impl ReachEnv {
             Motion::Collision => {
                 info.collided = true;
                 info.reward = self.cfg.reward.collision;
-                for _ in 0..self.cfg.recovery_tries {
+                self.recovering = handling.recovers_by_steps();
+                let tries = if handling == CollisionHandling::InStep {
+                    self.cfg.recovery_tries
+                } else {
+                    0
+                };
+                for _ in 0..tries {
                     let ar: [f64; 3] = std::array::from_fn(|_| self.rng.random_range(-1.0..=1.0));
                     let jr = self.robot().step_joints(&self.joints, &ar);
                     if let Some(ee) = self.valid(&jr, &scene.obstacle) {
@@ -450,7 +486,8 @@ impl ReachEnv {
             }
         }
         info.success = self.cfg.reward.is_success(&self.ee, &scene.goal);
-        info.terminated = info.success;
+        info.terminated =
+            info.success || info.collided && handling == CollisionHandling::Terminate;
         info.truncated = !info.terminated && self.t >= self.cfg.max_steps;
         self.done = info.terminated || info.truncated;
         if !self.done {

@@ -18,6 +18,7 @@
 //! ```
 
 mod collision;
+mod collision_handling;
 mod dense;
 mod env;
 mod error;
@@ -35,6 +36,7 @@ mod workspace_exit;
 pub use collision::{
     ArmCollision, Contact, PlacedShape, Proximity, MAX_FRAMES, TABLE_EXEMPT_LINKS,
 };
+pub use collision_handling::{CollisionHandling, COLLISION_HANDLING_NAMES};
 pub use env::{ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo};
 pub use error::{EnvError, Result};
 pub use policy::NativePolicy;
@@ -45,9 +47,9 @@ pub use safety_filter::{
 };
 pub use scenario::{Scenario, ScenarioKind, Scene, SCENARIO_NAMES};
 pub use task::{
-    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, TASK1_GOAL,
+    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, OBSTACLE_XY, TASK1_GOAL,
     TASK1_OBSTACLE_XY, TASK1_START, TASK_NAMES,
 };
-pub use vec_env::{split_seed, StepBuffers, VecEnv};
+pub use vec_env::{split_seed, StepBuffers, VecEnv, MAX_NUM_ENVS};
 pub use workspace::{Aabb, WORKSPACE};
 pub use workspace_exit::{WorkspaceExit, WORKSPACE_EXIT_NAMES};

@@ -18,14 +18,20 @@ use crate::workspace::{Aabb, WORKSPACE};
 pub enum TaskId {
     /// Start right of the obstacle, goal left of it: one mode of behaviour.
     Task1,
-    /// Start and goal anywhere in the workspace, with `d2 > d1 > d3`.
+    /// Start and goal anywhere in the workspace, the obstacle centre in the authors' region
+    /// [`OBSTACLE_XY`], with `d2 > d1 > d3` (SILP+ §4.1).
     Task2,
     /// Task 2 with one of three box shapes drawn per episode.
     Task3,
+    /// Task 2 with the obstacle centre drawn over the whole workspace: our first reading,
+    /// kept so that results made with it stay reproducible (docs/DESIGN.md "Tasks").
+    Task2Wide,
+    /// Task 3 with the obstacle centre drawn over the whole workspace (see [`Self::Task2Wide`]).
+    Task3Wide,
 }
 
 /// Valid task names, for error messages.
-pub const TASK_NAMES: &str = "1, 2, 3 (or task1, task2, task3)";
+pub const TASK_NAMES: &str = "1, 2, 3 (or task1, task2, task3), task2-wide, task3-wide";
 
 impl std::str::FromStr for TaskId {
     type Err = EnvError;
@@ -34,6 +40,8 @@ impl std::str::FromStr for TaskId {
             "1" | "task1" => Ok(Self::Task1),
             "2" | "task2" => Ok(Self::Task2),
             "3" | "task3" => Ok(Self::Task3),
+            "2-wide" | "task2-wide" => Ok(Self::Task2Wide),
+            "3-wide" | "task3-wide" => Ok(Self::Task3Wide),
             _ => Err(EnvError::UnknownTask {
                 given: s.to_string(),
                 valid: TASK_NAMES,
@@ -44,18 +52,32 @@ impl std::str::FromStr for TaskId {
 
 impl std::fmt::Display for TaskId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "task{}", self.number())
+        let wide = if self.is_wide() { "-wide" } else { "" };
+        write!(f, "task{}{wide}", self.number())
     }
 }
 
 impl TaskId {
-    /// 1, 2 or 3.
+    /// Every task and variant.
+    pub const ALL: [Self; 5] = [
+        Self::Task1,
+        Self::Task2,
+        Self::Task3,
+        Self::Task2Wide,
+        Self::Task3Wide,
+    ];
+
+    /// The paper's task number, 1, 2 or 3 (a wide variant gives its task's).
     pub fn number(&self) -> u8 {
         match self {
             Self::Task1 => 1,
-            Self::Task2 => 2,
-            Self::Task3 => 3,
+            Self::Task2 | Self::Task2Wide => 2,
+            Self::Task3 | Self::Task3Wide => 3,
         }
+    }
+    /// Whether the obstacle centre is drawn over the whole workspace (our first reading).
+    pub fn is_wide(&self) -> bool {
+        matches!(self, Self::Task2Wide | Self::Task3Wide)
     }
     /// From 1, 2 or 3.
     pub fn from_number(n: i64) -> Result<Self> {
@@ -71,11 +93,15 @@ pub const TASK1_START: Aabb = Aabb {
     min: [0.1, -0.3, 0.0],
     max: [0.8, 0.3, 0.2],
 };
-/// Task 1 obstacle-centre region (z is half the obstacle height: it stands on the table).
-pub const TASK1_OBSTACLE_XY: Aabb = Aabb {
+/// Obstacle-centre region of Tasks 1–3 (z is half the obstacle height: it stands on the
+/// table). SILP+ §4.1 on Task 2: "The obstacle's position (the center of the mass) is
+/// limited to x ∈ [0.3, 0.7] m, y ∈ [0.1, 0.4] m, z = 0.15 m".
+pub const OBSTACLE_XY: Aabb = Aabb {
     min: [0.3, 0.1, 0.0],
     max: [0.7, 0.4, 0.0],
 };
+/// Task 1's obstacle-centre region: [`OBSTACLE_XY`].
+pub const TASK1_OBSTACLE_XY: Aabb = OBSTACLE_XY;
 /// Task 1 goal region.
 pub const TASK1_GOAL: Aabb = Aabb {
     min: [0.0, 0.5, 0.0],
@@ -208,7 +234,7 @@ impl TaskSampler {
     fn draw(&mut self, rng: &mut impl Rng, arm: &ArmCollision) -> Result<Option<Episode>> {
         self.stats.draws += 1;
         let (w, h) = match self.task {
-            TaskId::Task3 => OBSTACLE_SHAPES[rng.random_range(0..OBSTACLE_SHAPES.len())],
+            TaskId::Task3 | TaskId::Task3Wide => OBSTACLE_SHAPES[rng.random_range(0..OBSTACLE_SHAPES.len())],
             _ => OBSTACLE_SHAPES[0],
         };
         let (start, obstacle_c, goal) = match self.task {
@@ -218,9 +244,13 @@ impl TaskSampler {
                 let g = TASK1_GOAL.sample(rng);
                 (s, [o[0], o[1], h / 2.0], g)
             }
-            TaskId::Task2 | TaskId::Task3 => {
+            task => {
                 let s = WORKSPACE.sample(rng);
-                let o = WORKSPACE.sample(rng);
+                let o = if task.is_wide() {
+                    WORKSPACE.sample(rng)
+                } else {
+                    OBSTACLE_XY.sample(rng)
+                };
                 let g = WORKSPACE.sample(rng);
                 let o = [o[0], o[1], h / 2.0];
                 let (d1, d2, d3) = (distance(&s, &o), distance(&s, &g), distance(&o, &g));

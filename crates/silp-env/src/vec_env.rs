@@ -15,6 +15,10 @@ pub fn split_seed(seed: u64, index: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The most envs one [`VecEnv`] holds (2^20); more is an [`EnvError::InvalidConfig`], never an
+/// allocation failure.
+pub const MAX_NUM_ENVS: usize = 1 << 20;
+
 /// Output buffers of [`VecEnv::step_into`], one row per env.
 pub struct StepBuffers<'a> {
     /// `n × 15` observations after the step (after auto-reset for finished envs).
@@ -37,6 +41,8 @@ pub struct StepBuffers<'a> {
 #[derive(Clone, Debug)]
 pub struct VecEnv {
     envs: Vec<ReachEnv>,
+    /// `n × 3` actions the last step executed (see [`crate::StepInfo::action`]).
+    executed: Vec<f64>,
 }
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
@@ -53,18 +59,21 @@ fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
 impl VecEnv {
     /// `n ≥ 1` envs with the same settings.
     pub fn new(cfg: EnvConfig, n: usize, seed: u64) -> Result<Self> {
-        if n == 0 {
+        if n == 0 || n > MAX_NUM_ENVS {
             return Err(EnvError::InvalidConfig {
                 field: "num_envs",
-                value: "0".into(),
-                reason: "must be at least 1",
+                value: n.to_string(),
+                reason: "must be between 1 and MAX_NUM_ENVS (2^20)",
             });
         }
         let arm = Arc::new(cfg.build_arm()?);
         let envs = (0..n)
             .map(|i| ReachEnv::with_arm(cfg.clone(), arm.clone(), split_seed(seed, i as u64)))
             .collect();
-        Ok(Self { envs })
+        Ok(Self {
+            envs,
+            executed: vec![0.0; 3 * n],
+        })
     }
 
     /// Number of envs.
@@ -74,6 +83,11 @@ impl VecEnv {
     /// Always false (a `VecEnv` has at least one env).
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+    /// `n × 3`: the action each env executed in the last step (zeros before the first):
+    /// the clipped commanded action, or the random one of a recovery step.
+    pub fn executed_actions(&self) -> &[f64] {
+        &self.executed
     }
     /// The envs.
     pub fn envs(&self) -> &[ReachEnv] {
@@ -152,6 +166,7 @@ impl VecEnv {
             out.terminated[i] = info.terminated;
             out.truncated[i] = info.truncated;
             out.collided[i] = info.collided;
+            self.executed[3 * i..3 * i + 3].copy_from_slice(&info.action);
             let row = i * STATE_DIM..(i + 1) * STATE_DIM;
             if info.terminated || info.truncated {
                 env.observe(&mut out.final_obs[row.clone()]);

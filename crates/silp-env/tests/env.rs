@@ -1,7 +1,7 @@
 use proptest::prelude::*;
 use silp_env::{
-    distance, ActionMode, EnvConfig, EnvError, ReachEnv, RewardConfig, TaskId, WorkspaceExit,
-    WORKSPACE,
+    distance, ActionMode, CollisionHandling, EnvConfig, EnvError, ReachEnv, RewardConfig, TaskId,
+    VecEnv, WorkspaceExit, WORKSPACE,
 };
 
 /// A reproducible action in [−1, 1]^3 from a linear congruential stream.
@@ -51,9 +51,16 @@ fn reward_semantics() {
     assert_eq!(r.reward(&[0.0, 0.0, 0.0], &[0.03, 0.0, 0.0], true), -10.0);
 }
 
+fn with_handling(collision_handling: CollisionHandling) -> EnvConfig {
+    EnvConfig {
+        collision_handling,
+        ..EnvConfig::default()
+    }
+}
+
 #[test]
-fn collision_steps_back_then_recovers_collision_free() {
-    let mut env = ReachEnv::new(EnvConfig::default(), 3).unwrap();
+fn in_step_collision_steps_back_then_recovers_collision_free() {
+    let mut env = ReachEnv::new(with_handling(CollisionHandling::InStep), 3).unwrap();
     env.reset(None).unwrap();
     let mut seen = 0;
     for _ in 0..5000 {
@@ -84,6 +91,150 @@ fn collision_steps_back_then_recovers_collision_free() {
     assert!(seen > 10, "{seen}");
 }
 
+/// One step of a walk that pushes the arm down: (joints before, commanded action,
+/// recovering before the step, joints after, info).
+type PushStep = ([f64; 3], [f64; 3], bool, [f64; 3], silp_env::StepInfo);
+
+/// `episodes` episodes of seed `seed` under `handling`, commanding a downward push
+/// (which soon hits the table or the obstacle) with a little variation.
+fn push_walk(handling: CollisionHandling, seed: u64, episodes: usize) -> Vec<Vec<PushStep>> {
+    let mut env = ReachEnv::new(with_handling(handling), seed).unwrap();
+    let mut k = seed;
+    let mut out = Vec::new();
+    for _ in 0..episodes {
+        env.reset(None).unwrap();
+        let mut steps = Vec::new();
+        while !env.is_done() {
+            let noise = lcg_action(&mut k);
+            let a = [0.3 * noise[0], 1.0, -1.0 + 0.2 * noise[2].abs()];
+            let (before, recovering) = (env.joints(), env.is_recovering());
+            let info = env.step(&a).unwrap();
+            assert_eq!(env.elapsed() as usize, steps.len() + 1, "every step counts");
+            steps.push((before, a, recovering, env.joints(), info));
+        }
+        out.push(steps);
+    }
+    out
+}
+
+/// SILP+ type-2: a collision is a −10 step back to the pre-collision state, and the
+/// following steps execute random actions (each a real step) until one is collision-free.
+#[test]
+fn store_collision_is_a_step_back_and_the_next_steps_are_random_recoveries() {
+    let eps = push_walk(CollisionHandling::Store, 3, 20);
+    let robot = silp_kin::RobotModel::default();
+    let (mut collisions, mut recoveries, mut chained) = (0, 0, 0);
+    for ep in &eps {
+        assert!(ep.len() <= 100);
+        let mut prev_collided = false;
+        for (before, a, recovering, after, info) in ep {
+            assert_eq!(*recovering, prev_collided, "recovery follows exactly the collisions");
+            assert_eq!(info.recovery, prev_collided);
+            if info.recovery {
+                recoveries += 1;
+                chained += usize::from(info.collided);
+                assert_ne!(&info.action, a, "a recovery step ignores the commanded action");
+                assert!(info.action.iter().all(|v| v.abs() <= 1.0));
+            } else {
+                assert_eq!(&info.action, a);
+            }
+            if info.collided {
+                collisions += 1;
+                assert_eq!(info.reward, -10.0);
+                assert_eq!(after, before, "stepped back to the pre-collision state");
+                assert!(info.recovery_action.is_none(), "no free in-step recovery");
+                assert!(!info.terminated);
+            } else {
+                assert!(!info.blocked);
+                let expect = robot.step_joints(before, &info.action);
+                assert_eq!(*after, expect, "the executed action moved the arm");
+            }
+            prev_collided = info.collided;
+        }
+    }
+    assert!(collisions > 50 && recoveries > 50, "{collisions} {recoveries}");
+    assert!(chained > 0, "a random recovery may collide again, and is retried: {chained}");
+    // A recovery pending at the episode's end does not leak into the next episode.
+    assert!(eps.iter().skip(1).all(|ep| !ep[0].2));
+}
+
+/// SILP+ type-1 differs from type-2 only in what a learner stores: the same dynamics.
+#[test]
+fn skip_has_the_dynamics_of_store() {
+    let (a, b) = (
+        push_walk(CollisionHandling::Skip, 4, 8),
+        push_walk(CollisionHandling::Store, 4, 8),
+    );
+    let key = |w: &Vec<Vec<PushStep>>| -> Vec<(u64, u64, bool)> {
+        w.iter()
+            .flatten()
+            .map(|s| (s.3[0].to_bits(), s.4.reward.to_bits(), s.4.collided))
+            .collect()
+    };
+    assert_eq!(key(&a), key(&b));
+    assert!(CollisionHandling::Store.stores_collisions());
+    assert!(!CollisionHandling::Skip.stores_collisions());
+}
+
+/// SILP+ type-0: the colliding step ends the episode, as a failure.
+#[test]
+fn terminate_ends_the_episode_at_the_first_collision() {
+    let eps = push_walk(CollisionHandling::Terminate, 5, 20);
+    let mut ended_by_collision = 0;
+    for ep in &eps {
+        let (last, rest) = ep.split_last().unwrap();
+        assert!(rest.iter().all(|s| !s.4.collided && !s.4.recovery));
+        if last.4.collided {
+            ended_by_collision += 1;
+            assert!(last.4.terminated && !last.4.success && !last.4.truncated);
+            assert_eq!(last.4.reward, -10.0);
+            assert_eq!(last.3, last.0);
+        }
+    }
+    assert!(ended_by_collision > 10, "{ended_by_collision}");
+}
+
+/// `VecEnv::executed_actions` reports what each env ran, recovery actions included, the
+/// same as the single env with the same seed.
+#[test]
+fn vec_env_reports_the_executed_actions() {
+    let n = 4;
+    let mut venv = VecEnv::new(EnvConfig::default(), n, 9).unwrap();
+    let mut envs: Vec<ReachEnv> = (0..n)
+        .map(|i| ReachEnv::new(EnvConfig::default(), silp_env::split_seed(9, i as u64)).unwrap())
+        .collect();
+    let mut obs = vec![0.0; n * 15];
+    let mut fin = vec![0.0; n * 15];
+    venv.reset(None, &mut obs).unwrap();
+    for e in envs.iter_mut() {
+        e.reset(None).unwrap();
+    }
+    let (mut r, mut te, mut tr, mut co) = (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
+    let mut recoveries = 0;
+    for _ in 0..300 {
+        let actions: Vec<f64> = (0..n).flat_map(|_| [0.2, 1.0, -1.0]).collect();
+        let bufs = silp_env::StepBuffers {
+            obs: &mut obs,
+            reward: &mut r,
+            terminated: &mut te,
+            truncated: &mut tr,
+            collided: &mut co,
+            final_obs: &mut fin,
+        };
+        venv.step_into(&actions, bufs).unwrap();
+        for (i, e) in envs.iter_mut().enumerate() {
+            let info = e.step(&actions[3 * i..3 * i + 3]).unwrap();
+            recoveries += usize::from(info.recovery);
+            assert_eq!(&venv.executed_actions()[3 * i..3 * i + 3], &info.action);
+            assert_eq!(co[i], info.collided);
+            if info.terminated || info.truncated {
+                e.reset(None).unwrap();
+            }
+        }
+    }
+    assert!(recoveries > 10, "{recoveries}");
+}
+
 /// One step of [`exit_walk`]: (commanded TCP outside the workspace, commanded motion
 /// touches something, joints before, joints after, info).
 type ExitStep = (bool, bool, [f64; 3], [f64; 3], silp_env::StepInfo);
@@ -92,6 +243,8 @@ type ExitStep = (bool, bool, [f64; 3], [f64; 3], silp_env::StepInfo);
 fn exit_walk(exit: WorkspaceExit, seed: u64, steps: usize) -> Vec<ExitStep> {
     let cfg = EnvConfig {
         workspace_exit: exit,
+        // Every step executes its commanded action, so the walk knows each step's motion.
+        collision_handling: CollisionHandling::InStep,
         ..EnvConfig::default()
     };
     let mut env = ReachEnv::new(cfg, seed).unwrap();

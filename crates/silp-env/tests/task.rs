@@ -1,8 +1,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use silp_env::{
-    distance, ArmCollision, EnvConfig, TaskId, TaskSampler, TASK1_GOAL, TASK1_OBSTACLE_XY,
-    TASK1_START, WORKSPACE,
+    distance, ArmCollision, EnvConfig, TaskId, TaskSampler, OBSTACLE_XY, TASK1_GOAL,
+    TASK1_OBSTACLE_XY, TASK1_START, WORKSPACE,
 };
 
 fn sampler_episodes(
@@ -101,10 +101,61 @@ fn task3_draws_all_three_shapes() {
     assert!(seen.iter().all(|&c| c > 30), "{seen:?}");
 }
 
+/// Whether the obstacle's centre lies in the authors' region (SILP+ §4.1), standing on
+/// the table.
+fn centre_in_authors_region(ep: &silp_env::Episode) -> bool {
+    let c = ep.obstacle.center();
+    let h = ep.obstacle.max[2] - ep.obstacle.min[2];
+    (0..2).all(|k| c[k] >= OBSTACLE_XY.min[k] && c[k] <= OBSTACLE_XY.max[k])
+        && (c[2] - h / 2.0).abs() < 1e-12
+}
+
+#[test]
+fn tasks_2_and_3_draw_every_obstacle_centre_in_the_authors_region() {
+    for task in [TaskId::Task2, TaskId::Task3] {
+        let (eps, arm, _) = sampler_episodes(task, 300);
+        for ep in &eps {
+            common_checks(ep, &arm);
+            assert!(centre_in_authors_region(ep), "{task}: {ep:?}");
+        }
+        // The region is covered, not one corner of it: each quarter holds draws.
+        let mut quarters = [0usize; 4];
+        for ep in &eps {
+            let c = ep.obstacle.center();
+            let q = usize::from(c[0] > 0.5) + 2 * usize::from(c[1] > 0.25);
+            quarters[q] += 1;
+        }
+        assert!(quarters.iter().all(|&n| n >= 15), "{task}: {quarters:?}");
+    }
+    assert_eq!(TASK1_OBSTACLE_XY, OBSTACLE_XY);
+}
+
+#[test]
+fn wide_variants_draw_the_obstacle_over_the_workspace() {
+    for (task, paper) in [(TaskId::Task2Wide, 2), (TaskId::Task3Wide, 3)] {
+        assert_eq!(task.number(), paper);
+        assert!(task.is_wide());
+        let (eps, arm, _) = sampler_episodes(task, 300);
+        let outside = eps.iter().filter(|ep| !centre_in_authors_region(ep)).count();
+        for ep in &eps {
+            common_checks(ep, &arm);
+            let c = ep.obstacle.center();
+            assert!((0..2).all(|k| c[k] >= WORKSPACE.min[k] && c[k] <= WORKSPACE.max[k]));
+        }
+        // Most of the workspace lies outside the authors' region.
+        assert!(outside > 150, "{task}: {outside} of 300 outside the authors' region");
+    }
+}
+
 #[test]
 fn task_names_parse_and_unknown_names_list_valid_ones() {
     assert_eq!("2".parse::<TaskId>().unwrap(), TaskId::Task2);
     assert_eq!("Task3".parse::<TaskId>().unwrap(), TaskId::Task3);
+    for t in TaskId::ALL {
+        assert_eq!(t.to_string().parse::<TaskId>().unwrap(), t);
+    }
+    assert_eq!("2-wide".parse::<TaskId>().unwrap(), TaskId::Task2Wide);
+    assert_eq!(TaskId::Task3Wide.to_string(), "task3-wide");
     let e = "task9".parse::<TaskId>().unwrap_err().to_string();
     assert!(e.contains("task9") && e.contains("1, 2, 3"), "{e}");
 }

@@ -23,7 +23,7 @@ pub fn parse_task(task: &Bound<'_, PyAny>) -> PyResult<TaskId> {
     }
     Err(silp_err(
         "UnknownNameError",
-        format!("task must be 1, 2, 3 or 'task1'..'task3', got {task}"),
+        format!("task must be 1, 2, 3 or one of {}, got {task}", silp_env::TASK_NAMES),
     ))
 }
 
@@ -41,6 +41,7 @@ pub fn make_config(
     safety_filter: bool,
     safety_margin: f64,
     workspace_exit: &str,
+    collision_handling: &str,
 ) -> PyResult<EnvConfig> {
     let action_mode = match action_mode {
         "clip" => ActionMode::Clip,
@@ -65,6 +66,7 @@ pub fn make_config(
         recovery_tries,
         scenario: Scenario::of(scenario.parse().map_err(env_err)?),
         workspace_exit: workspace_exit.parse().map_err(env_err)?,
+        collision_handling: collision_handling.parse().map_err(env_err)?,
         safety_filter: safety_filter.then_some(SafetyFilterConfig {
             margin: safety_margin,
             ..SafetyFilterConfig::default()
@@ -141,6 +143,7 @@ pub fn episode_dict<'py>(py: Python<'py>, ep: &Episode) -> PyResult<Bound<'py, P
 #[pyclass(module = "silp._silp")]
 pub struct Env {
     inner: ReachEnv,
+    last_action: Option<[f64; 3]>,
 }
 
 #[pymethods]
@@ -148,14 +151,16 @@ impl Env {
     /// Creates the environment; call `reset` before `step`.
     ///
     /// Args:
-    ///     task: 1, 2, 3 or "task1".."task3".
+    ///     task: 1, 2, 3, "task1".."task3", or "task2-wide" / "task3-wide" (the obstacle
+    ///         centre drawn over the whole workspace instead of the authors' region).
     ///     seed: seed of the env's random stream (episodes and recovery actions).
     ///     max_steps: episode limit T.
     ///     success_radius: goal tolerance err in metres.
     ///     action_mode: "clip" (clip finite out-of-range actions) or "strict" (raise).
     ///     tool_length: flange to TCP length in metres (default from the URDF, 0.235).
     ///     urdf: path of a URDF to use instead of the shipped UR5e.
-    ///     recovery_tries: random actions tried to continue after a collision.
+    ///     recovery_tries: with collision_handling "in-step", random actions tried inside
+    ///         the colliding step to continue.
     ///     scenario: "static" (the paper's), "obstacle-jump", "goal-jump", "jump",
     ///         "obstacle-drift" or "goal-drift": how the obstacle/goal move in an episode.
     ///     safety_filter: pass every action through the QP safety filter.
@@ -164,11 +169,16 @@ impl Env {
     ///         (touching nothing) does: "collision" (-10, stepped back, random recovery;
     ///         the default) or "stay" (refused: the arm stays, the usual -|ee - g|, not a
     ///         collision).
+    ///     collision_handling: what follows a colliding step (SILP+ §4.3): "store"
+    ///         (type-2, the default: the next steps execute random actions until one is
+    ///         collision-free, each a real step), "skip" (type-1: the same steps; a learner
+    ///         does not store the collision rows), "terminate" (type-0: the episode ends),
+    ///         or "in-step" (the random continuation is found inside the colliding step).
     ///
     /// Raises:
     ///     UnknownNameError, InvalidConfigError, UrdfError, UrdfNotFoundError.
     #[new]
-    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision"))]
+    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -184,6 +194,7 @@ impl Env {
         safety_filter: bool,
         safety_margin: f64,
         workspace_exit: &str,
+        collision_handling: &str,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let task = task.unwrap_or(&two);
@@ -199,9 +210,11 @@ impl Env {
             safety_filter,
             safety_margin,
             workspace_exit,
+            collision_handling,
         )?;
         Ok(Self {
             inner: ReachEnv::new(cfg, seed).map_err(env_err)?,
+            last_action: None,
         })
     }
 
@@ -253,6 +266,7 @@ impl Env {
             return Err(shape_err("action", "(3,)", a.shape()));
         }
         let info = self.inner.step(s).map_err(env_err)?;
+        self.last_action = Some(info.action);
         let mut o = [0.0; STATE_DIM];
         self.inner.observe(&mut o);
         Ok((
@@ -264,6 +278,26 @@ impl Env {
             info.success,
             info.clipped,
         ))
+    }
+
+    /// The (3,) action the last step executed: the commanded one (clipped), or the random
+    /// one of a recovery step after a collision; None before the first step.
+    #[getter]
+    fn last_action<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.last_action.map(|a| PyArray1::from_slice(py, &a))
+    }
+
+    /// Whether the next step executes a random recovery action instead of the commanded
+    /// one (the last step collided, collision_handling "store" or "skip").
+    #[getter]
+    fn recovering(&self) -> bool {
+        self.inner.is_recovering()
+    }
+
+    /// The collision handling's name ("store", "skip", "terminate" or "in-step").
+    #[getter]
+    fn collision_handling(&self) -> &'static str {
+        self.inner.config().collision_handling.name()
     }
 
     /// The current (15,) state.

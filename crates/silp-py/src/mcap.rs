@@ -24,7 +24,7 @@ use crate::errors::{env_err, silp_err};
 ///     task, episodes, seed, max_steps, success_radius, scenario, safety_filter,
 ///     safety_margin: as for `VecEnv`.
 ///     draws: the draw indices to record; `episodes` must equal their number.
-///     workspace_exit: as for `VecEnv`.
+///     workspace_exit, collision_handling: as for `VecEnv`.
 ///
 /// Returns:
 ///     dict with episodes, steps, successes, collisions.
@@ -32,7 +32,7 @@ use crate::errors::{env_err, silp_err};
 /// Raises:
 ///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
 #[pyfunction]
-#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02, draws=None, workspace_exit="collision"))]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02, draws=None, workspace_exit="collision", collision_handling="store"))]
 #[allow(clippy::too_many_arguments)]
 pub fn record_mcap<'py>(
     py: Python<'py>,
@@ -48,6 +48,7 @@ pub fn record_mcap<'py>(
     safety_margin: f64,
     draws: Option<Vec<u64>>,
     workspace_exit: &str,
+    collision_handling: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let draws = match draws {
         Some(d) if d.len() != episodes => {
@@ -78,6 +79,7 @@ pub fn record_mcap<'py>(
         safety_filter,
         safety_margin,
         workspace_exit,
+        collision_handling,
     )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
     for (i, &k) in draws.iter().enumerate() {

@@ -98,7 +98,7 @@ impl VecEnv {
     ///
     /// Args: as `Env`, plus `num_envs` (>= 1).
     #[new]
-    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision"))]
+    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -115,6 +115,7 @@ impl VecEnv {
         safety_filter: bool,
         safety_margin: f64,
         workspace_exit: &str,
+        collision_handling: &str,
     ) -> PyResult<Self> {
         let two = 2i64.into_pyobject(py)?.into_any();
         let cfg = make_config(
@@ -129,6 +130,7 @@ impl VecEnv {
             safety_filter,
             safety_margin,
             workspace_exit,
+            collision_handling,
         )?;
         let inner = silp_env::VecEnv::new(cfg, num_envs, seed).map_err(env_err)?;
         let n = num_envs;
@@ -157,6 +159,19 @@ impl VecEnv {
     }
 
     /// Number of environments.
+    /// The (num_envs, 3) actions the last step executed (a copy): the clipped commanded
+    /// ones, or the random ones of recovery steps after a collision.
+    fn executed_actions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.len();
+        Ok(PyArray1::from_slice(py, self.inner.executed_actions()).reshape([n, 3])?)
+    }
+
+    /// The collision handling's name ("store", "skip", "terminate" or "in-step").
+    #[getter]
+    fn collision_handling(&self) -> &'static str {
+        self.inner.envs()[0].config().collision_handling.name()
+    }
+
     #[getter]
     fn num_envs(&self) -> usize {
         self.inner.len()

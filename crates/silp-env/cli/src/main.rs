@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
 use silp_env::{
-    reachable, Aabb, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy, RapierScene,
+    reachable, Aabb, CollisionHandling, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy, RapierScene,
     ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId, WorkspaceExit,
     TASK1_GOAL, TASK1_START,
 };
@@ -86,6 +86,10 @@ fn parse_scenario(s: &str) -> std::result::Result<ScenarioKind, EnvError> {
 }
 
 fn parse_workspace_exit(s: &str) -> std::result::Result<WorkspaceExit, EnvError> {
+    s.parse()
+}
+
+fn parse_collision_handling(s: &str) -> std::result::Result<CollisionHandling, EnvError> {
     s.parse()
 }
 
@@ -201,6 +205,10 @@ struct RolloutArgs {
     /// A motion out of the workspace: collision (-10, the default) or stay (refused).
     #[arg(long, value_parser = parse_workspace_exit, default_value = "collision")]
     workspace_exit: WorkspaceExit,
+    /// After a collision: store (SILP+ type-2, the default: random actions as the next
+    /// steps), skip (type-1), terminate (type-0) or in-step (random recovery inside the step).
+    #[arg(long, value_parser = parse_collision_handling, default_value = "store")]
+    collision_handling: CollisionHandling,
     /// Output MCAP file (created or overwritten).
     #[arg(long)]
     out: PathBuf,
@@ -265,6 +273,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         scenario: Scenario::of(args.scenario),
         safety_filter,
         workspace_exit: args.workspace_exit,
+        collision_handling: args.collision_handling,
         ..defaults
     };
     let max_steps = cfg.max_steps;
@@ -283,6 +292,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         ("scenario", args.scenario.to_string()),
         ("safety_filter", args.safety_filter.to_string()),
         ("workspace_exit", args.workspace_exit.name().to_string()),
+        ("collision_handling", args.collision_handling.name().to_string()),
         ("max_steps", max_steps.to_string()),
         ("silp_env_version", env!("CARGO_PKG_VERSION").to_string()),
     ]
