@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from trainer.checkpoint import actor_policy, load_actor
+from trainer.config import TrainConfig
 from trainer.evaluate import Evaluator
 from trainer.logs import ema_prefix, policy_name
 from trainer.rollout import run_episodes
@@ -59,13 +60,16 @@ def play(ev: Evaluator, path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
     cfg = json.loads((run / "config.json").read_text())
+    tc = TrainConfig.from_json(json.dumps(cfg))
     radius = cfg["eval_success_radius"] if cfg["eval_success_radius"] is not None else cfg["success_radius"]
     snaps = snapshots(run, cfg["actor_ema"])
     cache_path = out / f"{run.parent.name}_{run.name}.npz"
     cache = dict(np.load(cache_path)) if cache_path.exists() else {}
     sets = {}
     for name, episodes, seed in (("val", a.val_episodes, cfg["validation_seed"]), ("test", a.test_episodes, cfg["test_seed"])):
-        sets[name] = Evaluator(cfg["task"], episodes, seed, cfg["max_steps"], radius, cfg["eval_reachable_only"], workspace_exit=cfg["workspace_exit"])
+        sets[name] = Evaluator(
+            tc.env_task, episodes, seed, cfg["max_steps"], radius, cfg["eval_reachable_only"], **tc.step_kwargs()
+        )
     for i, (epoch, policy, path) in enumerate(snaps):
         for name, ev in sets.items():
             key = f"{name}/{epoch}/{policy}"

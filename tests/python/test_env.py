@@ -67,6 +67,19 @@ def test_reset_to_validates():
         env.reset_to(np.array([0.0, 1.0, 0.0]), ep["obstacle"], ep["goal"])
     with pytest.raises(silp.InvalidInputError, match="collides"):
         env.reset_to(ep["start_joints"], np.array([-1, 1, -1, 1, 0, 1.0]), ep["goal"])
+    o, g = ep["obstacle"], ep["goal"]
+    centre = np.array([(o[0] + o[1]) / 2, (o[2] + o[3]) / 2, (o[4] + o[5]) / 2])
+    for goal, why in [
+        ([1e200, 0.0, 0.0], "outside the workspace"), ([0.4, 0.2, -0.05], "outside the workspace"),
+        (centre, "inside the obstacle"),
+    ]:
+        with pytest.raises(silp.InvalidInputError, match=why):
+            env.reset_to(ep["start_joints"], o, np.asarray(goal))
+    for box in ([0.5, 0.4, 0.1, 0.3, 0.0, 0.3], [0.3, 0.5, 0.1, 0.3, -0.2, 0.3]):
+        with pytest.raises(silp.InvalidInputError, match="obstacle .* needs"):
+            env.reset_to(ep["start_joints"], np.asarray(box), g)
+    # A rejected episode changes nothing: the env still plays the last valid one.
+    np.testing.assert_array_equal(env.observation(), s)
 
 
 def test_vec_env_buffers_and_autoreset():
@@ -120,8 +133,10 @@ WS_LO, WS_HI = np.array([0.0, -0.3, 0.0]), np.array([0.8, 0.8, 0.6])
 
 def exit_walk(mode, steps=600):
     """Random actions on Task 2 (seed 5); per step: (commanded TCP outside the workspace,
-    state before, step result)."""
-    robot, env, rng = silp.Robot(), silp.Env(task=2, seed=5, workspace_exit=mode), np.random.default_rng(3)
+    state before, step result). In-step collision handling, so that every step executes
+    its commanded action."""
+    robot, rng = silp.Robot(), np.random.default_rng(3)
+    env = silp.Env(task=2, seed=5, workspace_exit=mode, collision_handling="in-step")
     o, out = env.reset(), []
     for _ in range(steps):
         a = rng.uniform(-1, 1, 3)

@@ -14,6 +14,9 @@ from trainer.evaluate import REACH_LADDER, Evaluator, reachable_draws
 from trainer.rollout import run_episodes
 
 SEED = 12345
+TASK = "task2-wide"
+"""Task 2 with the obstacle anywhere: its evaluation draws include unreachable goals (3, 19,
+46, 55 of the first 60), which the authors' region (none in the first 60) does not."""
 
 
 def draw(env: silp.Env, k: int) -> np.ndarray:
@@ -21,10 +24,10 @@ def draw(env: silp.Env, k: int) -> np.ndarray:
 
 
 def test_kept_draws_are_reached_by_executing_the_prm_path():
-    kept, skipped = reachable_draws(2, 30, SEED)
+    kept, skipped = reachable_draws(TASK, 30, SEED)
     assert len(kept) == 30 and len(set(kept) | set(skipped)) == len(kept) + len(skipped)
     assert sorted(kept + skipped) == list(range(len(kept) + len(skipped))), "draws are taken in order, none left out"
-    env = silp.Env(task=2, seed=0, max_steps=200)
+    env = silp.Env(task=TASK, seed=0, max_steps=200)
     for k in kept:
         o = draw(env, k)
         plan = next(p for n, s in REACH_LADDER if (p := silp.prm_plan(o[:3], o[6:12], o[12:15], samples=n, seed=s))["outcome"] == "found")
@@ -38,9 +41,9 @@ def test_kept_draws_are_reached_by_executing_the_prm_path():
 
 
 def test_skipped_draws_defeat_a_denser_planner_too():
-    _, skipped = reachable_draws(2, 60, SEED)
+    _, skipped = reachable_draws(TASK, 60, SEED)
     assert skipped, "Task 2's first 60 draws hold unreachable goals (3, 19, 46, 55 in session 5's PRM scan)"
-    env = silp.Env(task=2, seed=0)
+    env = silp.Env(task=TASK, seed=0)
     for k in skipped:
         o = draw(env, k)
         for seed in (7, 8):
@@ -49,10 +52,10 @@ def test_skipped_draws_defeat_a_denser_planner_too():
 
 @pytest.mark.parametrize("reachable_only", [False, True])
 def test_evaluator_starts_the_listed_draws_and_replays_them_exactly(reachable_only):
-    ev = Evaluator(2, 12, SEED, 40, 0.05, reachable_only=reachable_only)
-    assert ev.draws == (tuple(range(12)) if not reachable_only else reachable_draws(2, 12, SEED)[0])
+    ev = Evaluator(TASK, 12, SEED, 40, 0.05, reachable_only=reachable_only)
+    assert ev.draws == (tuple(range(12)) if not reachable_only else reachable_draws(TASK, 12, SEED)[0])
     assert (3 in ev.skipped) == reachable_only and (3 in ev.draws) != reachable_only
-    env = silp.Env(task=2, seed=0)
+    env = silp.Env(task=TASK, seed=0)
     want = np.stack([draw(env, k) for k in ev.draws])
     # A policy that drives into things: collisions, so the env's seeded random recoveries run.
     push = lambda o: np.tile([1.0, 1.0, -1.0], (len(o), 1))  # noqa: E731
@@ -69,10 +72,10 @@ def test_evaluator_starts_the_listed_draws_and_replays_them_exactly(reachable_on
 def test_evaluator_episodes_equal_single_env_replays():
     """Env i of the evaluator plays draw k exactly as ``Env.reset(split_seed(seed, k))``
     does, the seeded random recoveries after collisions included."""
-    ev = Evaluator(2, 8, SEED, 30, 0.05, reachable_only=True)
+    ev = Evaluator(TASK, 8, SEED, 30, 0.05, reachable_only=True)
     push = lambda o: np.tile([1.0, -1.0, 1.0], (len(o), 1))  # noqa: E731
     e = run_episodes(ev.venv, ev.seed, push, ev.draws)
-    env = silp.Env(task=2, seed=0, max_steps=30)
+    env = silp.Env(task=TASK, seed=0, max_steps=30)
     for i, k in enumerate(ev.draws):
         o = draw(env, k)
         for t in range(e.length[i]):
@@ -83,7 +86,7 @@ def test_evaluator_episodes_equal_single_env_replays():
 
 
 def test_wrong_number_of_draws_is_an_error():
-    ev = Evaluator(2, 4, SEED, 20, 0.05, reachable_only=True)
+    ev = Evaluator(TASK, 4, SEED, 20, 0.05, reachable_only=True)
     with pytest.raises(ValueError, match="draws has 3 entries for 4 envs"):
         run_episodes(ev.venv, ev.seed, lambda o: np.zeros((len(o), 3)), ev.draws[:3])
     with pytest.raises(silp.ShapeError):

@@ -106,6 +106,9 @@ mod tests {
             Err(e) => e.to_string(),
             Ok(k) => panic!("parsed as {k:?}"),
         };
-        assert!(err.contains("type-3") && err.contains("store (type-2)"), "{err}");
+        assert!(
+            err.contains("type-3") && err.contains("store (type-2)"),
+            "{err}"
+        );
     }
 }

@@ -291,7 +291,9 @@ impl ReachEnv {
     }
 
     /// Starts the given episode. Errors if its start is outside the limits, collides or
-    /// leaves the workspace, or if any number is non-finite.
+    /// leaves the workspace, if the goal is outside the workspace or inside the obstacle,
+    /// if the obstacle box is empty or reaches under the table, or if any number is
+    /// non-finite.
     pub fn reset_to(&mut self, ep: Episode) -> Result<()> {
         self.robot().check_active(&ep.start_joints)?;
         let finite = ep
@@ -305,6 +307,14 @@ impl ReachEnv {
                 reason: format!("non-finite goal or obstacle in {ep:?}"),
             });
         }
+        let o = &ep.obstacle;
+        if (0..3).any(|k| o.min[k] >= o.max[k]) || o.min[2] < 0.0 {
+            return Err(EnvError::InvalidState {
+                reason: format!(
+                    "obstacle {o:?} needs min < max on every axis and must not reach under the table (zmin >= 0)"
+                ),
+            });
+        }
         let ee = self.robot().tcp_position(&ep.start_joints);
         if !self.cfg.workspace.contains(&ee) {
             return Err(EnvError::InvalidState {
@@ -315,6 +325,20 @@ impl ReachEnv {
         if c.is_collision() {
             return Err(EnvError::InvalidState {
                 reason: format!("start configuration collides: {c:?}"),
+            });
+        }
+        let ws = &self.cfg.workspace;
+        if !ws.contains(&ep.goal) {
+            return Err(EnvError::InvalidState {
+                reason: format!("goal {:?} is outside the workspace {ws:?}", ep.goal),
+            });
+        }
+        if ep.obstacle.contains(&ep.goal) {
+            return Err(EnvError::InvalidState {
+                reason: format!(
+                    "goal {:?} is inside the obstacle {:?}",
+                    ep.goal, ep.obstacle
+                ),
             });
         }
         self.start(Episode { start_ee: ee, ..ep });
@@ -486,8 +510,7 @@ impl ReachEnv {
             }
         }
         info.success = self.cfg.reward.is_success(&self.ee, &scene.goal);
-        info.terminated =
-            info.success || info.collided && handling == CollisionHandling::Terminate;
+        info.terminated = info.success || info.collided && handling == CollisionHandling::Terminate;
         info.truncated = !info.terminated && self.t >= self.cfg.max_steps;
         self.done = info.terminated || info.truncated;
         if !self.done {

@@ -47,8 +47,8 @@ pub use safety_filter::{
 };
 pub use scenario::{Scenario, ScenarioKind, Scene, SCENARIO_NAMES};
 pub use task::{
-    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, OBSTACLE_XY, TASK1_GOAL,
-    TASK1_OBSTACLE_XY, TASK1_START, TASK_NAMES,
+    reachable, Episode, SamplerStats, TaskId, TaskSampler, OBSTACLE_SHAPES, OBSTACLE_XY,
+    TASK1_GOAL, TASK1_OBSTACLE_XY, TASK1_START, TASK_NAMES,
 };
 pub use vec_env::{split_seed, StepBuffers, VecEnv, MAX_NUM_ENVS};
 pub use workspace::{Aabb, WORKSPACE};

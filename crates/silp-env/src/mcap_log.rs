@@ -35,7 +35,7 @@
 //! while !env.is_done() {
 //!     let a = [0.1, 0.0, -0.1];
 //!     let info = env.step(&a)?;
-//!     log.log_step(&env, &a, &info)?; // writes /episode when the step ends it
+//!     log.log_step(&env, &info)?; // writes /episode when the step ends it
 //! }
 //! let stats = log.finish()?;
 //! assert_eq!(stats.episodes, 1);
@@ -45,7 +45,7 @@
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -131,17 +131,46 @@ struct Ids {
     episode: u16,
 }
 
+/// Removes a temporary file when dropped, unless kept.
+struct TmpFile(Option<PathBuf>);
+
+impl TmpFile {
+    fn keep(mut self) {
+        self.0 = None;
+    }
+}
+
+impl Drop for TmpFile {
+    fn drop(&mut self) {
+        if let Some(p) = self.0.take() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+impl Drop for McapRolloutWriter {
+    fn drop(&mut self) {
+        if let Some(w) = self.writer.take() {
+            drop(w); // mcap's writer closes its file on drop, ignoring errors
+            let _ = std::fs::remove_file(&self.tmp_path);
+        }
+    }
+}
+
 /// Writes rollouts of a [`ReachEnv`] to an MCAP file; see the [module docs](self) for
 /// the channels. Log time is a synthetic clock advancing 0.1 s ([`TICK_NS`]) per step,
 /// plus one tick between episodes for the next `/scene`.
 ///
-/// Every failure is an [`EnvError::Output`] naming the file; nothing panics. After an
-/// error the file is likely incomplete: drop the writer. [`Self::finish`] writes the
-/// summary section (schemas, channels, statistics, chunk indexes) so that indexed
-/// readers and `mcap info` work; a writer dropped without it still tries to close the
-/// file (without the open episode's `/episode` message), ignoring errors.
+/// Every failure is an [`EnvError::Output`] naming the file; nothing panics. The file is
+/// written under a temporary name beside the requested one and renamed to it only by
+/// [`Self::finish`], after the summary section (schemas, channels, statistics, chunk
+/// indexes) and the footer: the requested path holds a complete file or whatever it held
+/// before, never a partial one. A writer dropped without `finish` (an error, a panic
+/// unwinding) removes its temporary file.
 pub struct McapRolloutWriter {
     path: String,
+    final_path: PathBuf,
+    tmp_path: PathBuf,
     writer: Option<mcap::Writer<BufWriter<File>>>,
     ids: Ids,
     sequence: u32,
@@ -175,7 +204,15 @@ impl McapRolloutWriter {
     pub fn create(path: impl AsRef<Path>) -> Result<Self> {
         let path_ref = path.as_ref();
         let path = path_ref.display().to_string();
-        let file = File::create(path_ref).map_err(|e| output_error(&path, e))?;
+        let name = path_ref
+            .file_name()
+            .ok_or_else(|| output_error(&path, "not a file name"))?;
+        let mut tmp_name = std::ffi::OsString::from(".");
+        tmp_name.push(name);
+        tmp_name.push(format!(".partial-{}", std::process::id()));
+        let tmp_path = path_ref.with_file_name(tmp_name);
+        let file = File::create(&tmp_path).map_err(|e| output_error(&path, e))?;
+        let guard = TmpFile(Some(tmp_path.clone()));
         let options = mcap::WriteOptions::new()
             .library(format!(
                 "silp-env/{} {}",
@@ -204,8 +241,11 @@ impl McapRolloutWriter {
             episode: channel(CHANNELS[5].0, CHANNELS[5].1, schema::episode())?,
         };
         log::debug!("mcap rollout: writing {path}");
+        guard.keep();
         Ok(Self {
             path,
+            final_path: path_ref.to_path_buf(),
+            tmp_path,
             writer: Some(writer),
             ids,
             sequence: 0,
@@ -326,11 +366,12 @@ impl McapRolloutWriter {
         Ok(index)
     }
 
-    /// Logs one step of the open episode: `action` is what was passed to
-    /// [`ReachEnv::step`], `info` what it returned, and `env` the state after it. Writes
+    /// Logs one step of the open episode: `info` is what [`ReachEnv::step`] returned (its
+    /// `action`, the one the step executed, is the logged action) and `env` the state
+    /// after it. Writes
     /// `/arm`, `/ee`, `/joint_states` and `/step`; when `info` ends the episode
     /// (terminated or truncated) also `/episode`. Errors if no episode is open.
-    pub fn log_step(&mut self, env: &ReachEnv, action: &[f64; 3], info: &StepInfo) -> Result<()> {
+    pub fn log_step(&mut self, env: &ReachEnv, info: &StepInfo) -> Result<()> {
         let mut open = self.open.ok_or_else(|| {
             output_error(&self.path, "log_step: no open episode (call begin_episode)")
         })?;
@@ -404,7 +445,7 @@ impl McapRolloutWriter {
             success: info.success,
             terminated: info.terminated,
             truncated: info.truncated,
-            action: *action,
+            action: info.action,
             ee,
             goal: open.goal,
         };
@@ -496,6 +537,9 @@ impl McapRolloutWriter {
             .into_inner()
             .map_err(|e| output_error(&self.path, e.error()))?;
         file.sync_all().map_err(|e| output_error(&self.path, e))?;
+        drop(file);
+        std::fs::rename(&self.tmp_path, &self.final_path)
+            .map_err(|e| output_error(&self.path, e))?;
         log::debug!("mcap rollout: closed {} ({:?})", self.path, self.stats);
         Ok(self.stats)
     }
@@ -1127,7 +1171,7 @@ mod schema {
                 "success": flag("The TCP is within the success radius of the goal after the step"),
                 "terminated": flag("The goal was reached (episode over)"),
                 "truncated": flag("The step limit was hit without success"),
-                "action": triple("Action passed to the env, in [-1, 1]^3 unless clipped"),
+                "action": triple("Action the step executed, in [-1, 1]^3: the commanded one (clipped), or a random recovery action after a collision"),
                 "ee": triple("TCP position after the step (m, base frame)"),
                 "goal": triple("Goal position (m, base frame)"),
             }),

@@ -24,7 +24,14 @@ impl Default for RewardConfig {
 /// Euclidean distance between two points.
 #[inline]
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    let d = (x * x + y * y + z * z).sqrt();
+    if d.is_finite() {
+        d
+    } else {
+        // The squares overflowed (coordinates beyond ~1e154): the same distance, scaled.
+        x.hypot(y).hypot(z)
+    }
 }
 
 impl RewardConfig {

@@ -234,7 +234,9 @@ impl TaskSampler {
     fn draw(&mut self, rng: &mut impl Rng, arm: &ArmCollision) -> Result<Option<Episode>> {
         self.stats.draws += 1;
         let (w, h) = match self.task {
-            TaskId::Task3 | TaskId::Task3Wide => OBSTACLE_SHAPES[rng.random_range(0..OBSTACLE_SHAPES.len())],
+            TaskId::Task3 | TaskId::Task3Wide => {
+                OBSTACLE_SHAPES[rng.random_range(0..OBSTACLE_SHAPES.len())]
+            }
             _ => OBSTACLE_SHAPES[0],
         };
         let (start, obstacle_c, goal) = match self.task {

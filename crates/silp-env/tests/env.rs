@@ -128,12 +128,18 @@ fn store_collision_is_a_step_back_and_the_next_steps_are_random_recoveries() {
         assert!(ep.len() <= 100);
         let mut prev_collided = false;
         for (before, a, recovering, after, info) in ep {
-            assert_eq!(*recovering, prev_collided, "recovery follows exactly the collisions");
+            assert_eq!(
+                *recovering, prev_collided,
+                "recovery follows exactly the collisions"
+            );
             assert_eq!(info.recovery, prev_collided);
             if info.recovery {
                 recoveries += 1;
                 chained += usize::from(info.collided);
-                assert_ne!(&info.action, a, "a recovery step ignores the commanded action");
+                assert_ne!(
+                    &info.action, a,
+                    "a recovery step ignores the commanded action"
+                );
                 assert!(info.action.iter().all(|v| v.abs() <= 1.0));
             } else {
                 assert_eq!(&info.action, a);
@@ -152,8 +158,14 @@ fn store_collision_is_a_step_back_and_the_next_steps_are_random_recoveries() {
             prev_collided = info.collided;
         }
     }
-    assert!(collisions > 50 && recoveries > 50, "{collisions} {recoveries}");
-    assert!(chained > 0, "a random recovery may collide again, and is retried: {chained}");
+    assert!(
+        collisions > 50 && recoveries > 50,
+        "{collisions} {recoveries}"
+    );
+    assert!(
+        chained > 0,
+        "a random recovery may collide again, and is retried: {chained}"
+    );
     // A recovery pending at the episode's end does not leak into the next episode.
     assert!(eps.iter().skip(1).all(|ep| !ep[0].2));
 }
@@ -209,7 +221,8 @@ fn vec_env_reports_the_executed_actions() {
     for e in envs.iter_mut() {
         e.reset(None).unwrap();
     }
-    let (mut r, mut te, mut tr, mut co) = (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
+    let (mut r, mut te, mut tr, mut co) =
+        (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
     let mut recoveries = 0;
     for _ in 0..300 {
         let actions: Vec<f64> = (0..n).flat_map(|_| [0.2, 1.0, -1.0]).collect();
@@ -477,4 +490,13 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn distances_of_huge_coordinates_are_finite() {
+    let d = distance(&[1e200, 0.0, 0.0], &[0.0, 0.0, 0.0]);
+    assert_eq!(d, 1e200);
+    let d = distance(&[3e160, 4e160, 0.0], &[0.0, 0.0, 0.0]);
+    assert!((d / 5e160 - 1.0).abs() < 1e-15, "{d}");
+    assert_eq!(distance(&[0.3, 0.4, 0.0], &[0.0, 0.0, 0.0]), 0.5);
 }

@@ -60,7 +60,7 @@ fn write_rollout(
         while !env.is_done() {
             let a: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
             let info = env.step(&a).unwrap();
-            log.log_step(&env, &a, &info).unwrap();
+            log.log_step(&env, &info).unwrap();
             n += 1;
         }
         lengths.push(n);
@@ -305,7 +305,7 @@ fn episode_stopped_early_is_closed_by_finish() {
     log.begin_episode(&env).unwrap();
     for _ in 0..3 {
         let info = env.step(&[0.2, 0.1, -0.1]).unwrap();
-        log.log_step(&env, &[0.2, 0.1, -0.1], &info).unwrap();
+        log.log_step(&env, &info).unwrap();
     }
     let stats = log.finish().unwrap();
     assert_eq!(
@@ -334,7 +334,7 @@ fn misuse_is_an_output_error_not_a_panic() {
     );
     env.reset(None).unwrap();
     let info = env.step(&[0.0; 3]).unwrap();
-    let err = log.log_step(&env, &[0.0; 3], &info).unwrap_err();
+    let err = log.log_step(&env, &info).unwrap_err();
     assert!(
         matches!(&err, EnvError::Output { path, .. } if path.contains("silp-mcap-misuse")),
         "{err}"
@@ -351,4 +351,49 @@ fn unwritable_path_is_an_output_error_naming_it() {
         other => panic!("expected EnvError::Output, got {other:?}"),
     }
     assert!(err.to_string().contains(path), "{err}");
+}
+
+/// Files in the temp folder whose name mentions `tag` (the writer's temporary file too).
+fn files_tagged(tag: &str) -> Vec<String> {
+    std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.contains(tag))
+        .collect()
+}
+
+#[test]
+fn the_requested_path_holds_a_complete_file_or_what_it_held_before() {
+    let tag = format!("silp-mcap-atomic-{}", std::process::id());
+    let file = TempFile(std::env::temp_dir().join(format!("{tag}.mcap")));
+    std::fs::write(&file.0, b"the previous file").unwrap();
+    // A writer dropped before finish (an error mid-rollout) leaves the old file and no
+    // temporary one.
+    {
+        let mut env = ReachEnv::new(EnvConfig::default(), 4).unwrap();
+        let mut log = McapRolloutWriter::create(&file.0).unwrap();
+        env.reset(None).unwrap();
+        log.begin_episode(&env).unwrap();
+        let info = env.step(&[0.2, 0.1, -0.1]).unwrap();
+        log.log_step(&env, &info).unwrap();
+        assert_eq!(
+            files_tagged(&tag).len(),
+            2,
+            "the old file and the temporary one"
+        );
+        assert_eq!(std::fs::read(&file.0).unwrap(), b"the previous file");
+    }
+    assert_eq!(std::fs::read(&file.0).unwrap(), b"the previous file");
+    assert_eq!(files_tagged(&tag), vec![format!("{tag}.mcap")]);
+    // finish renames the complete file into place.
+    let (stats, lengths) = write_rollout(&file.0, TaskId::Task2, 2, 5);
+    assert_eq!(stats.episodes, 2);
+    let bytes = std::fs::read(&file.0).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert_eq!(
+        summary.stats.unwrap().message_count,
+        stats.messages,
+        "{lengths:?}"
+    );
+    assert_eq!(files_tagged(&tag), vec![format!("{tag}.mcap")]);
 }

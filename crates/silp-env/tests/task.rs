@@ -136,14 +136,20 @@ fn wide_variants_draw_the_obstacle_over_the_workspace() {
         assert_eq!(task.number(), paper);
         assert!(task.is_wide());
         let (eps, arm, _) = sampler_episodes(task, 300);
-        let outside = eps.iter().filter(|ep| !centre_in_authors_region(ep)).count();
+        let outside = eps
+            .iter()
+            .filter(|ep| !centre_in_authors_region(ep))
+            .count();
         for ep in &eps {
             common_checks(ep, &arm);
             let c = ep.obstacle.center();
             assert!((0..2).all(|k| c[k] >= WORKSPACE.min[k] && c[k] <= WORKSPACE.max[k]));
         }
         // Most of the workspace lies outside the authors' region.
-        assert!(outside > 150, "{task}: {outside} of 300 outside the authors' region");
+        assert!(
+            outside > 150,
+            "{task}: {outside} of 300 outside the authors' region"
+        );
     }
 }
 

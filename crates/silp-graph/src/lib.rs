@@ -56,6 +56,9 @@ pub use planner::{
     plan_demos, plan_demos_batch, DemoSource, EpisodePlan, SilpPlanConfig, SilpPlanner,
     EE_TOLERANCE,
 };
-pub use prm::{prm_actions, PrmConfig, PrmOutcome, PrmPath, PrmPlanner, PrmQuery, PrmStats};
+pub use prm::{
+    prm_actions, PrmConfig, PrmOutcome, PrmPath, PrmPlanner, PrmQuery, PrmStats, MAX_PRM_EDGES,
+    MAX_PRM_K, MAX_PRM_SAMPLES, MIN_PRM_RESOLUTION,
+};
 pub use relabel::{relabel_path, Relabelled, ACTION_TOL};
 pub use roadmap::{LazyStats, Roadmap, DEFAULT_D};

@@ -53,22 +53,53 @@ impl Default for PrmConfig {
     }
 }
 
+/// The most configurations one roadmap draws.
+pub const MAX_PRM_SAMPLES: usize = 1_000_000;
+/// The most neighbours a node is joined to.
+pub const MAX_PRM_K: usize = 1_000;
+/// The most candidate edges `samples × k` a roadmap may hold (20 M, ~320 MB of pairs).
+pub const MAX_PRM_EDGES: usize = 20_000_000;
+/// The finest edge-check resolution (rad): a full-range edge is then ~10^5 checks.
+pub const MIN_PRM_RESOLUTION: f64 = 1e-4;
+
 impl PrmConfig {
-    /// Checks every value; errors name the setting.
+    /// Checks every value against its documented bounds; errors name the setting, so no
+    /// argument can make a build allocate without limit or run without end.
     pub fn validate(&self) -> Result<()> {
-        if self.k == 0 {
-            return Err(GraphError::InvalidConfig {
-                field: "k",
-                value: "0".into(),
-                reason: "must be at least 1",
-            });
+        let bad = |field, value: String, reason| {
+            Err(GraphError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
+        if self.k == 0 || self.k > MAX_PRM_K {
+            return bad(
+                "k",
+                self.k.to_string(),
+                "must be between 1 and MAX_PRM_K (1000)",
+            );
         }
-        if !(self.resolution.is_finite() && self.resolution > 0.0) {
-            return Err(GraphError::InvalidConfig {
-                field: "resolution",
-                value: self.resolution.to_string(),
-                reason: "must be positive and finite (rad)",
-            });
+        if self.samples > MAX_PRM_SAMPLES {
+            return bad(
+                "samples",
+                self.samples.to_string(),
+                "must be at most MAX_PRM_SAMPLES (1 000 000)",
+            );
+        }
+        if self.samples.saturating_mul(self.k) > MAX_PRM_EDGES {
+            return bad(
+                "k",
+                format!("{} with {} samples", self.k, self.samples),
+                "samples × k must be at most MAX_PRM_EDGES (20 000 000)",
+            );
+        }
+        if !(self.resolution.is_finite() && self.resolution >= MIN_PRM_RESOLUTION) {
+            return bad(
+                "resolution",
+                self.resolution.to_string(),
+                "must be finite and at least MIN_PRM_RESOLUTION (1e-4 rad)",
+            );
         }
         self.workspace.validate_workspace()?;
         Ok(())

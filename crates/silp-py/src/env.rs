@@ -23,7 +23,10 @@ pub fn parse_task(task: &Bound<'_, PyAny>) -> PyResult<TaskId> {
     }
     Err(silp_err(
         "UnknownNameError",
-        format!("task must be 1, 2, 3 or one of {}, got {task}", silp_env::TASK_NAMES),
+        format!(
+            "task must be 1, 2, 3 or one of {}, got {task}",
+            silp_env::TASK_NAMES
+        ),
     ))
 }
 

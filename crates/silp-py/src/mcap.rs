@@ -106,7 +106,7 @@ pub fn record_mcap<'py>(
                 .map_err(|e| silp_err("ShapeError", e.to_string()))?;
             let (act, clipped) = env.check_action(s, i).map_err(env_err)?;
             let info = env.step_checked(&act, clipped).map_err(env_err)?;
-            log.log_step(&env, &act, &info).map_err(env_err)?;
+            log.log_step(&env, &info).map_err(env_err)?;
         }
     }
     let stats = log.finish().map_err(env_err)?;

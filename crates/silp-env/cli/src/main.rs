@@ -15,9 +15,9 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
 use silp_env::{
-    reachable, Aabb, CollisionHandling, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy, RapierScene,
-    ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId, WorkspaceExit,
-    TASK1_GOAL, TASK1_START,
+    reachable, Aabb, CollisionHandling, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy,
+    RapierScene, ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId,
+    WorkspaceExit, TASK1_GOAL, TASK1_START,
 };
 use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 
@@ -292,7 +292,10 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         ("scenario", args.scenario.to_string()),
         ("safety_filter", args.safety_filter.to_string()),
         ("workspace_exit", args.workspace_exit.name().to_string()),
-        ("collision_handling", args.collision_handling.name().to_string()),
+        (
+            "collision_handling",
+            args.collision_handling.name().to_string(),
+        ),
         ("max_steps", max_steps.to_string()),
         ("silp_env_version", env!("CARGO_PKG_VERSION").to_string()),
     ]
@@ -325,7 +328,7 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
                 Some(FilterOutcome::Backtracked { .. }) => backtracked += 1,
                 _ => {}
             }
-            log.log_step(&env, &a, &info)?;
+            log.log_step(&env, &info)?;
         }
         bar.inc(1);
     }
