@@ -16,6 +16,7 @@ PRECISIONS = ("fp32", "bf16")
 FILTER_RETURNS = ("off", "finish", "all")
 WORKSPACE_EXITS = ("collision", "stay")
 COLLISION_HANDLINGS = ("store", "skip", "terminate", "in-step")
+RANDOM_ACTIONS = ("valid", "uniform")
 OBSTACLE_REGIONS = ("authors", "wide")
 UPDATE_IMPLS = ("auto", "manual", "autograd")
 GEMM_BACKENDS = ("auto", "torch", "openblas")
@@ -31,6 +32,7 @@ LEGACY = {
     "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
     "actor_ema": [], "export_ema": False, "validation_episodes": 0, "validation_seed": 54321,
     "select_by": "success", "collision_handling": "in-step", "obstacle_region": "wide",
+    "random_actions": "uniform",
 }
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
@@ -216,7 +218,12 @@ class TrainConfig:
     float32; ours). On a CPU with AVX512-BF16: 1.2-1.3x the updates/s with the paper's
     networks, a 1000-epoch run 1.16x faster (BENCHMARKS.md)."""
     random_epochs: int = 50
-    """m: epochs of uniformly random valid actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
+    """m: epochs of random actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
+    random_actions: str = "valid"
+    """The random phase's actions: ``valid`` (the paper, Sec. V-B: "randomly exploring the
+    environment with valid actions": uniform draws, each env's redrawn until its motion is
+    collision-free, up to 100 draws) or ``uniform`` (uniform in [-1, 1]^3, collisions
+    included; our first reading)."""
     ddpg_noise: float = 0.1
     """DDPG Gaussian action noise sigma (IJCNN 2020)."""
     ddpg_epsilon: float = 0.1
@@ -395,6 +402,8 @@ class TrainConfig:
             raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
         if self.collision_handling not in COLLISION_HANDLINGS:
             raise ConfigError(f"unknown collision_handling {self.collision_handling!r}; valid: {', '.join(COLLISION_HANDLINGS)}")
+        if self.random_actions not in RANDOM_ACTIONS:
+            raise ConfigError(f"unknown random_actions {self.random_actions!r}; valid: {', '.join(RANDOM_ACTIONS)}")
         if self.obstacle_region not in OBSTACLE_REGIONS:
             raise ConfigError(f"unknown obstacle_region {self.obstacle_region!r}; valid: {', '.join(OBSTACLE_REGIONS)}")
         if self.obstacle_region == "wide" and self.task == 1:

@@ -43,6 +43,25 @@ def _set_rng_state(rng: np.random.Generator, s: str) -> None:
     rng.bit_generator.state = json.loads(s)
 
 
+RANDOM_TRIES = 100
+"""Uniform draws per env and step before :func:`random_valid_actions` keeps an invalid one."""
+
+
+def random_valid_actions(venv: silp.VecEnv, rng: np.random.Generator) -> np.ndarray:
+    """One uniform random action per env of ``venv``, each redrawn (up to
+    :data:`RANDOM_TRIES` draws) until its motion is collision-free from the env's current
+    state (``VecEnv.valid_actions``): the paper's random exploration "with valid actions"."""
+    n = venv.num_envs
+    a = rng.uniform(-1.0, 1.0, (n, 3))
+    bad = ~venv.valid_actions(a)
+    for _ in range(RANDOM_TRIES - 1):
+        if not bad.any():
+            break
+        a[bad] = rng.uniform(-1.0, 1.0, (int(bad.sum()), 3))
+        bad[bad] = ~venv.valid_actions(a)[bad]
+    return a
+
+
 class Trainer:
     """Holds one run's state; ``run()`` trains to ``cfg.epochs`` and writes the outputs."""
 
@@ -172,11 +191,13 @@ class Trainer:
         return m
 
     def behaviour_policy(self):
-        """What collects this epoch's episodes: uniform random actions in the random phase,
-        then the exploring policy, with the last ``greedy_episodes`` envs acting
-        deterministically."""
+        """What collects this epoch's episodes: random actions in the random phase
+        (:func:`random_valid_actions` or uniform, ``cfg.random_actions``), then the exploring
+        policy, with the last ``greedy_episodes`` envs acting deterministically."""
         cfg = self.cfg
         if self.epoch < cfg.random_epochs:
+            if cfg.random_actions == "valid":
+                return lambda obs: random_valid_actions(self.venv, self.rng)
             return lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))
         if not cfg.greedy_episodes:
             return self.policy(explore=True)

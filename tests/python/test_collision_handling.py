@@ -78,7 +78,9 @@ def test_trainer_stores_collisions_under_store_and_not_under_skip(tmp_path):
     type-1 stores the recovery rows only."""
     stored = {}
     for handling in ("store", "skip"):
-        cfg = TrainConfig(hidden=(16,), out=tmp_path / handling, progress=False, random_epochs=1, collision_handling=handling, seed=2)
+        cfg = TrainConfig(
+            hidden=(16,), out=tmp_path / handling, progress=False, random_epochs=1, random_actions="uniform", collision_handling=handling, seed=2,
+        )
         t = Trainer(cfg)
         t.collect()
         b, n = t.buffer, len(t.buffer)
@@ -121,3 +123,39 @@ def test_runs_written_before_the_settings_load_with_the_first_reading():
     old = TrainConfig().to_json().replace('"collision_handling": "store",', "").replace('"obstacle_region": "authors",', "")
     cfg = TrainConfig.from_json(old)
     assert (cfg.collision_handling, cfg.obstacle_region) == ("in-step", "wide")
+
+
+@pytest.mark.parametrize("exit_mode", ["collision", "stay"])
+def test_valid_actions_predict_the_steps_collisions(exit_mode):
+    """``VecEnv.valid_actions`` says which commanded motions the step would collide on,
+    without changing the envs (in-step handling: every step executes its command)."""
+    n, rng = 16, np.random.default_rng(1)
+    venv = silp.VecEnv(task=2, num_envs=n, seed=3, workspace_exit=exit_mode, collision_handling="in-step")
+    obs = venv.reset(3).copy()
+    invalid = 0
+    for _ in range(60):
+        a = rng.uniform(-1, 1, (n, 3))
+        valid = venv.valid_actions(a)
+        np.testing.assert_array_equal(venv.valid_actions(a), valid)
+        o2, _r, _te, _tr, coll, _fo = venv.step(a)
+        np.testing.assert_array_equal(coll, ~valid)
+        invalid += int((~valid).sum())
+        obs = o2.copy()
+    assert invalid > 30, invalid
+    with pytest.raises(silp.ShapeError):
+        venv.valid_actions(np.zeros((n - 1, 3)))
+    with pytest.raises(silp.NonFiniteError):
+        venv.valid_actions(np.full((n, 3), np.nan))
+
+
+def test_random_phase_explores_with_valid_actions(tmp_path):
+    """The paper's random exploration "with valid actions" stores no collision; uniform
+    random actions (our first reading) collide often."""
+    collisions = {}
+    for mode in ("valid", "uniform"):
+        t = Trainer(TrainConfig(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=2, random_actions=mode))
+        t.collect()
+        collisions[mode] = int(t.buffer.collided[: len(t.buffer)].sum())
+    assert collisions["valid"] == 0 and collisions["uniform"] > 20, collisions
+    with pytest.raises(ConfigError, match="valid, uniform"):
+        TrainConfig(random_actions="gaussian").validate()

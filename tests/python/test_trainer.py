@@ -243,7 +243,7 @@ def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
     none (each exit is a -10 collision)."""
     counts = {}
     for mode in ("collision", "stay"):
-        t = Trainer(TrainConfig(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=1, workspace_exit=mode))
+        t = Trainer(TrainConfig(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=1, random_actions="uniform", workspace_exit=mode))
         t.collect()
         b, n = t.buffer, len(t.buffer)
         still = (np.abs(b.next_obs[:n] - b.obs[:n]).max(axis=1) == 0) & ~b.collided[:n]

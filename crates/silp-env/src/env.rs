@@ -435,6 +435,23 @@ impl ReachEnv {
         }
     }
 
+    /// Whether `action` (checked like [`Self::step`]'s) would move the arm without a
+    /// collision from where it is now: the "valid action" of the paper's random exploration
+    /// (Sec. V-B). Changes nothing; the safety filter and a pending recovery are not
+    /// applied. A motion refused at the workspace boundary ([`WorkspaceExit::Stay`]) is
+    /// valid. Errors on a bad action or when no episode is running.
+    pub fn motion_is_valid(&self, action: &[f64]) -> Result<bool> {
+        let (a, _) = self.check_action(action, 0)?;
+        let Some(scene) = self.scene.filter(|_| !self.done) else {
+            return Err(EnvError::NeedsReset);
+        };
+        let next = self.robot().step_joints(&self.joints, &a);
+        Ok(!matches!(
+            self.classify(&next, &scene.obstacle),
+            Motion::Collision
+        ))
+    }
+
     /// Takes one step. Errors (and changes nothing) on a bad action or a finished episode.
     pub fn step(&mut self, action: &[f64]) -> Result<StepInfo> {
         let (a, clipped) = self.check_action(action, 0)?;

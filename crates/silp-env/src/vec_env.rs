@@ -89,6 +89,17 @@ impl VecEnv {
     pub fn executed_actions(&self) -> &[f64] {
         &self.executed
     }
+    /// Writes into `valid[i]` whether env `i`'s row of `actions` (`n × 3`) would move its
+    /// arm without a collision ([`ReachEnv::motion_is_valid`]). Changes no env.
+    pub fn valid_motions(&self, actions: &[f64], valid: &mut [bool]) -> Result<()> {
+        let n = self.envs.len();
+        check_len("actions", actions.len(), n * 3)?;
+        check_len("valid", valid.len(), n)?;
+        for (i, env) in self.envs.iter().enumerate() {
+            valid[i] = env.motion_is_valid(&actions[3 * i..3 * i + 3])?;
+        }
+        Ok(())
+    }
     /// The envs.
     pub fn envs(&self) -> &[ReachEnv] {
         &self.envs

@@ -172,6 +172,30 @@ impl VecEnv {
         self.inner.envs()[0].config().collision_handling.name()
     }
 
+    /// (num_envs,) bool: whether each env's row of `actions` (num_envs, 3) would move its
+    /// arm without a collision from where it is now (the paper's "valid actions" of random
+    /// exploration). Changes no env.
+    ///
+    /// Raises:
+    ///     ShapeError, NonFiniteError, EpisodeOverError.
+    fn valid_actions<'py>(
+        &self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let n = self.inner.len();
+        let a = as_f64(actions, "actions")?;
+        let (m, batched, acts) = rows(&a, "actions", 3)?;
+        if m != n || !batched {
+            return Err(shape_err("actions", &format!("({n}, 3)"), a.shape()));
+        }
+        let mut valid = vec![false; n];
+        let inner = &self.inner;
+        py.detach(|| inner.valid_motions(acts, &mut valid))
+            .map_err(env_err)?;
+        Ok(PyArray1::from_vec(py, valid))
+    }
+
     #[getter]
     fn num_envs(&self) -> usize {
         self.inner.len()
