@@ -4,7 +4,7 @@ last checkpoint, and the exported ``actor.safetensors`` (the validation-selected
 where the run had a validation set), each on one shared set of episodes (by default the
 trainer's 1000-episode test set, ``--test-episodes 1000``, seed 2021), built once.
 
-For runs from before the ``clean_success_rate`` column existed (session 21), whose
+For runs from before the ``clean_success_rate`` column existed , whose
 ``metrics.csv`` holds the success and collision rates but not their joint.
 
 Usage: python benches/clean_success.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--seed 2021] [--out FILE.jsonl]

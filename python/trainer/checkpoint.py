@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -48,13 +49,23 @@ def load(path: Path, identity: dict) -> dict:
     if not path.exists():
         raise CheckpointError(f"no checkpoint at {path}")
     try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()  # the CRC-32 of every member, as torch.save wrote them
+    except (zipfile.BadZipFile, OSError) as e:
+        raise CheckpointError(f"cannot read checkpoint {path}: {e}") from e
+    if bad is not None:
+        raise CheckpointError(f"checkpoint {path} is corrupt: {bad} fails its CRC-32 check")
+    try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # torch raises several types on corrupt files
         raise CheckpointError(f"cannot read checkpoint {path}: {e}") from e
-    if "identity" not in ckpt:
+    if not isinstance(ckpt, dict) or "identity" not in ckpt:
         raise CheckpointError(f"checkpoint {path} has no configuration identity; it was not written by silp-train")
     # A setting added after the checkpoint was written had its legacy value then.
-    theirs = {**LEGACY, **json.loads(ckpt["identity"])}
+    try:
+        theirs = {**LEGACY, **json.loads(ckpt["identity"])}
+    except (TypeError, ValueError) as e:
+        raise CheckpointError(f"checkpoint {path} has an unreadable configuration identity: {e}") from e
     if theirs != identity:
         diff = sorted(k for k in set(theirs) | set(identity) if theirs.get(k) != identity.get(k))
         raise CheckpointError(f"checkpoint {path} was written by a different configuration (differs in: {', '.join(diff)})")

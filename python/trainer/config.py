@@ -208,8 +208,8 @@ class TrainConfig:
     ``torch`` (MKL in torch's x86 wheels), ``openblas`` (numpy's), or ``auto`` (openblas
     on AMD Zen 2 when numpy carries OpenBLAS: on the Zen 2 EPYC its hidden-layer
     products are 1.18-1.22x faster, a whole update on the paper's networks 1.05x,
-    BENCHMARKS.md "Session 16"; on a Zen 1 EPYC the 256 x 256 ones are ~3x slower,
-    "Session 18"; on a Zen 3 EPYC the two are even, "Session 19"). Float rounding differs
+    BENCHMARKS.md; on a Zen 1 EPYC the 256 x 256 ones are ~3x slower;
+    on a Zen 3 EPYC the two are even). Float rounding differs
     between them, so like ``update_impl`` it is not part of a run's identity; one backend
     on one machine is deterministic."""
     matmul_precision: str = "fp32"
@@ -261,7 +261,7 @@ class TrainConfig:
     critic estimate (``demo_return = +inf``); the rows were stepped in the env and their path
     reaches the goal, so the filter only guards against the critic's own errors there (ours)."""
     silp_finish_radius: float = 0.15
-    """Goal-completion demos (ours, not the paper's; on by default since session 4,
+    """Goal-completion demos (ours, not the paper's; on by default,
     REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
     the real goal, the planned, collision-checked straight joint move into it joins the
     demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
@@ -288,12 +288,12 @@ class TrainConfig:
     eval_success_radius: float | None = None
     """Goal radius (m) of the evaluation episodes and of the final ``policy.mcap``; None:
     ``success_radius``. Lets a run train on a tighter ball than it is judged by
-    (REPRODUCTION.md session 9: trained at 3 cm, evaluated at the paper's 5 cm)."""
+    (REPRODUCTION.md: trained at 3 cm, evaluated at the paper's 5 cm)."""
     eval_reachable_only: bool = True
     """Keep only evaluation episodes whose goal the PRM can reach from the start (the paper
     assumes reachable goals, "Problem Formulation", Rewards): draws in seed order, skipping those where no PRM
     of up to 8,000 samples finds a path (trainer/evaluate.py). Off: the first
-    ``eval_episodes`` draws, reachable or not (every run before session 6)."""
+    ``eval_episodes`` draws, reachable or not (the first runs' evaluation set)."""
     validation_episodes: int = 0
     """Episodes of a validation set (ours; 0, the default, is off): a second fixed set, drawn
     like the evaluation set but from :attr:`validation_seed`, on which the actor and each
@@ -308,7 +308,7 @@ class TrainConfig:
     ``success``, the paper's success rate, or ``clean_success``, the share of episodes that
     reach the goal without a collision on the way (the ``clean_success_rate`` columns).
     Policies of the early epochs reach as often as the final ones but through contacts
-    (REPRODUCTION.md session 20: 16-24 % of test episodes against 3-4 %); ``clean_success``
+    (REPRODUCTION.md: 16-24 % of test episodes against 3-4 %); ``clean_success``
     prefers the ones that go around. Training is unchanged by it."""
     snapshots: bool = False
     """Also write every policy an evaluation runs (the actor and each :attr:`actor_ema`
@@ -402,6 +402,8 @@ class TrainConfig:
             raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
         if self.collision_handling not in COLLISION_HANDLINGS:
             raise ConfigError(f"unknown collision_handling {self.collision_handling!r}; valid: {', '.join(COLLISION_HANDLINGS)}")
+        if self.run_name and (Path(self.run_name).name != self.run_name or self.run_name in (".", "..")):
+            raise ConfigError(f"run_name must be a plain folder name inside --out, got {self.run_name!r}")
         if self.random_actions not in RANDOM_ACTIONS:
             raise ConfigError(f"unknown random_actions {self.random_actions!r}; valid: {', '.join(RANDOM_ACTIONS)}")
         if self.obstacle_region not in OBSTACLE_REGIONS:

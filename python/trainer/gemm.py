@@ -2,14 +2,13 @@
 on torch's BLAS or on numpy's.
 
 Why: torch's x86 CPU wheels multiply float32 through MKL, and on some AMD CPUs MKL's sgemm
-is the slower of the two BLAS at hand: on one core of the AVX2 EPYC of session 16 (torch
-2.15.0, MKL 2024.2; its CPU family was not recorded, session 17's machine of the same kind
-was a Zen 2, family 23 model 49), the hidden-layer products of an update (256 x 512 x 256
+is the slower of the two BLAS at hand: on one core of an AVX2 EPYC (torch
+2.15.0, MKL 2024.2; a Zen 2, family 23 model 49, by the next machine of the same kind), the hidden-layer products of an update (256 x 512 x 256
 and the like, operands not in cache) take 1.18-1.22x as long in MKL as in the OpenBLAS
 that numpy's wheels carry, the 64-wide ones 1.03-1.04x (``benches/bench_gemm.py``). In a
 whole update, with the rest of it and a training run on the other core, that is 1.05x the
 updates/s on the paper's networks and none on SB3's 256-256 (``benches/bench_gemm_ab.py``;
-BENCHMARKS.md "Session 16").
+BENCHMARKS.md).
 
 The numpy backend hands each float32 CPU product to ``numpy.matmul`` on zero-copy views of
 the tensors' memory and writes into a fresh tensor, so everything around it stays torch.
@@ -17,20 +16,20 @@ It gives other float rounding than MKL (different summation order): a run's resu
 depend on its backend as they do on its CPU, and one backend on one machine is
 deterministic (OpenBLAS at one thread).
 
-The gain is the CPU's, not the vendor's. On a Zen 1 EPYC (family 23, model 1; session 18)
+The gain is the CPU's, not the vendor's. On a Zen 1 EPYC (family 23, model 1)
 the same OpenBLAS build (it runs its Haswell kernels on both cores, so the two give
 bit-identical runs) multiplies the 256 x 256 products at ~9 GFLOP/s against MKL's ~30,
 3.2-3.4x slower: SB3's 256-256 update runs 2.6x slower with it, the paper network's (which
-has no such product) about as fast (BENCHMARKS.md "Session 18").
+has no such product) about as fast (BENCHMARKS.md).
 
-Nor is it every later core's. On a Zen 3 EPYC (family 25, model 1; session 19, torch
+Nor is it every later core's. On a Zen 3 EPYC (family 25, model 1; torch
 2.16.0, whose wheels carry MKL 2026.2) both run the wide products at 72-78 GFLOP/s, the
 core's nominal peak, and a whole update is about as fast on either: paired blocks of
 updates in one process gave OpenBLAS / MKL = 0.99 and 0.96 on the paper's network, 0.93
 and 1.06 on SB3's (``benches/bench_gemm_ab.py``); timed in place the products of a
 paper-network update took 17.0 ms on MKL against 21.4 on OpenBLAS
-(``benches/trace_gemm.py``; BENCHMARKS.md "Session 19"). Session 12 found the two even on
-that CPU kind too.
+(``benches/trace_gemm.py``; BENCHMARKS.md). An earlier round found the two even on that
+CPU kind too.
 
 ``auto`` picks ``openblas`` where numpy's BLAS is OpenBLAS, the CPU is an AMD Zen 2 core
 (family 23 from model 0x30, the kind it was measured faster on, as above) and
@@ -115,8 +114,7 @@ def _array(a: torch.Tensor) -> np.ndarray:
 MIN_SIDE = 32
 """Products with a side below this stay in torch on every backend: OpenBLAS is the slower
 one for the narrow products of an update (a layer of 1-3 outputs or 18-21 inputs, 1.3-6x
-slower at batch 256 on the AVX2 EPYC; at 64 and above it is the faster, BENCHMARKS.md
-"Session 16")."""
+slower at batch 256 on the AVX2 EPYC; at 64 and above it is the faster, BENCHMARKS.md)."""
 
 F32 = torch.float32
 

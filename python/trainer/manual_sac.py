@@ -3,7 +3,7 @@
 instead of autograd.
 
 Why: on one CPU thread at batch 256 an update's time is dominated by per-op overhead, not
-by its GEMMs (BENCHMARKS.md, session 8: 1,243 aten calls per update, GEMMs 48 % of the
+by its GEMMs (BENCHMARKS.md: 1,243 aten calls per update, GEMMs 48 % of the
 time on SB3's network). Autograd records, schedules and accumulates every op; here each
 layer costs a GEMM for its output, one per gradient it needs, a bias sum and a ReLU mask,
 and nothing else. The twin critics' input gradient is taken only for the action columns.
@@ -99,7 +99,7 @@ def forward(
 def take(t: torch.Tensor, rows: slice | torch.Tensor) -> torch.Tensor:
     """``t[rows]``: a view for a slice, ``index_select`` for row indices (the same rows as
     advanced indexing, at a fifth of its time for a 256-wide layer: 8-16 against 73-87 us,
-    scratch timing on session 21's Zen 3)."""
+    scratch timing on a Zen 3)."""
     return t[rows] if isinstance(rows, slice) else t.index_select(0, rows)
 
 
@@ -127,7 +127,7 @@ def backward(
             inp = take(tape.inputs[k], r)
             # For a narrow input (the first layer's raw state) MKL's product with a
             # transposed left operand is slow on AVX2 (90 vs 55 us at 256 x 256 x 21,
-            # BENCHMARKS.md session 12); the transposed product has the same terms (its float
+            # BENCHMARKS.md); the transposed product has the same terms (its float
             # sums may run in another order).
             dw = gemm.mm(inp.t(), db_).t().contiguous() if inp.shape[-1] < NARROW else gemm.mm(db_.t(), inp)
             db = db_.sum(0)
@@ -189,8 +189,8 @@ def step_views(opt: torch.optim.Adam, sts: list[dict]) -> torch.Tensor:
     ``state[p]["step"]`` is made (once, and again whenever the state was replaced, e.g. by
     ``load_state_dict``) a 0-dim view of its own element, holding the same value, so one
     ``add_`` on the returned tensor counts a step for all of them. torch's ``_foreach_add_``
-    over a dozen 0-dim CPU tensors takes ~110 us, one ``add_`` ~6 (scratch timing, session
-    21). ``opt.step()``, ``state_dict`` and checkpoints still see one count per parameter."""
+    over a dozen 0-dim CPU tensors takes ~110 us, one ``add_`` ~6 (scratch timing on a
+    Zen 3). ``opt.step()``, ``state_dict`` and checkpoints still see one count per parameter."""
     cached = getattr(opt, "_silp_steps", None)
     if cached is None or len(cached[1]) != len(sts) or not all(st["step"] is v for st, v in zip(sts, cached[1])):
         flat = torch.stack([st["step"] for st in sts])

@@ -3,7 +3,7 @@
 The episodes are the trainer's evaluation set: draw ``k`` is the one
 ``silp.Env(task).reset(split_seed(seed, k))`` gives, and by default only reachable draws
 count (``trainer.evaluate.reachable_draws``, as ``eval_reachable_only``); ``--all-draws``
-takes draws ``0 .. episodes-1`` as runs before session 6 did. With the default seed both
+takes draws ``0 .. episodes-1`` as the first runs' evaluation did. With the default seed both
 are measured on the evaluation episodes of every run.
 
 - **PRM**: ``silp.prm_plan`` with ``samples`` configurations (the paper: 100) builds a roadmap

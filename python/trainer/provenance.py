@@ -67,7 +67,7 @@ def torch_mkl() -> str | None:
     """The MKL that torch's CPU library carries (its ``MKL_Get_Version_String``, e.g.
     ``"2026.2"`` in torch 2.16.0's x86 wheels; 2.15.0's carried 2024.2), or None where
     torch has no MKL or the library cannot be read. A newer MKL can change both the float
-    rounding and the speed of the same products (BENCHMARKS.md, session 19)."""
+    rounding and the speed of the same products (BENCHMARKS.md)."""
     if not torch.backends.mkl.is_available():
         return None
     try:
@@ -83,7 +83,7 @@ def torch_mkl() -> str | None:
 def cpu_bf16_native() -> bool:
     """Whether torch's CPU kernels multiply bfloat16 in hardware here (AVX512-BF16 or
     AMX; oneDNN's own check). Without it bf16 GEMMs are emulated: about 40x slower than fp32
-    for a 256x256x256 product on an AVX2 AMD EPYC (BENCHMARKS.md, session 12)."""
+    for a 256x256x256 product on an AVX2 AMD EPYC (BENCHMARKS.md)."""
     try:
         return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
     except (AttributeError, RuntimeError):

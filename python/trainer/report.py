@@ -70,7 +70,7 @@ PER_RUN = {"seed", "out", "run_name", "device", "threads", "resume", "progress",
            "matmul_precision", "actor_ema", "export_ema", "validation_episodes", "validation_seed", "test_episodes", "test_seed"}
 """Config fields that may differ between the seeds of one table row. ``matmul_precision``
 is among them because it is chosen for the CPU at hand (bf16 only pays with native
-bfloat16, docs/DESIGN.md) and learned alike in session 5's paired timing run (REPRODUCTION.md);
+bfloat16, docs/DESIGN.md) and learned alike in a paired timing run (REPRODUCTION.md);
 the tables still say which runs used which (``precisions``). The actor averages, the
 validation set and the test set only add evaluations (training is that of a run without
 them); the :func:`policy_table` covers the runs that have them."""

@@ -122,6 +122,12 @@ class Trainer:
 
     def restore(self) -> None:
         c = ckpt_io.load(self.ckpt_path, self.cfg.identity())
+        try:
+            self._restore_from(c)
+        except (KeyError, TypeError, ValueError, RuntimeError) as e:  # json, numpy and torch's load errors
+            raise ckpt_io.CheckpointError(f"checkpoint {self.ckpt_path} is malformed ({type(e).__name__}: {e}); nothing was resumed") from e
+
+    def _restore_from(self, c: dict) -> None:
         self.epoch, self.env_steps, self.updates = int(c["epoch"]), int(c["env_steps"]), int(c["updates"])
         self.wall, self.planner_s = float(c["wall"]), float(c["planner_s"])
         self.rows = json.loads(c["rows"])

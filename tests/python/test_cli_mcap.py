@@ -54,7 +54,7 @@ def _find_binary() -> Path | None:
     return None
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def binary() -> Path:
     path = _find_binary()
     if path is None:

@@ -42,7 +42,7 @@ def test_kept_draws_are_reached_by_executing_the_prm_path():
 
 def test_skipped_draws_defeat_a_denser_planner_too():
     _, skipped = reachable_draws(TASK, 60, SEED)
-    assert skipped, "Task 2's first 60 draws hold unreachable goals (3, 19, 46, 55 in session 5's PRM scan)"
+    assert skipped, "Task 2's first 60 draws hold unreachable goals (3, 19, 46, 55 by an earlier, denser PRM scan)"
     env = silp.Env(task=TASK, seed=0)
     for k in skipped:
         o = draw(env, k)

@@ -4,6 +4,7 @@ the 32/224 batch mix, HER rewards, determinism, and resume."""
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 import subprocess
@@ -962,3 +963,35 @@ def test_report_refuses_to_mix_evaluation_sets(tmp_path):
     assert p.returncode == 2 and "different sets" in p.stderr and "first 8 draws" in p.stderr and "8 reachable draws" in p.stderr, p.stderr
     table1 = subprocess.run([sys.executable, "-m", "trainer.report", str(tmp_path / "runs" / "task2_sac_baseline_s0")], capture_output=True, text=True)
     assert table1.returncode == 0 and "evaluation on the 8 reachable draws" in table1.stdout, table1.stderr
+
+
+def test_corrupt_or_malformed_checkpoints_are_named_errors_and_nothing_trains(tmp_path):
+    """Flipped bytes fail the zip members' CRC-32 check; a checkpoint of the right identity
+    with broken contents is a CheckpointError, not a KeyError; --resume trains on neither."""
+    import torch
+
+    from trainer.checkpoint import CheckpointError, load
+
+    train(tmp_path, "--method", "baseline", "--epochs", "2", "--run-name", "r")
+    ckpt = tmp_path / "r" / "checkpoint.pt"
+    good = ckpt.read_bytes()
+    cfg = TrainConfig.from_json((tmp_path / "r" / "config.json").read_text())
+    load(ckpt, cfg.identity())
+    bad = bytearray(good)
+    mid = len(bad) // 2
+    bad[mid : mid + 64] = bytes(b ^ 0xFF for b in bad[mid : mid + 64])
+    ckpt.write_bytes(bytes(bad))
+    with pytest.raises(CheckpointError, match="corrupt|cannot read"):
+        load(ckpt, cfg.identity())
+    before = (tmp_path / "r" / "metrics.csv").read_bytes()
+    p = train(tmp_path, "--method", "baseline", "--epochs", "4", "--run-name", "r", "--resume", check=False)
+    assert p.returncode == 2 and "checkpoint" in p.stderr, p.stderr[-500:]
+    assert (tmp_path / "r" / "metrics.csv").read_bytes() == before
+    state = torch.load(io.BytesIO(good), weights_only=True)
+    del state["buffer"]
+    torch.save(state, ckpt)
+    p = train(tmp_path, "--method", "baseline", "--epochs", "4", "--run-name", "r", "--resume", check=False)
+    assert p.returncode == 2 and "malformed" in p.stderr, p.stderr[-500:]
+    for name in ("../x", "a/b", ".."):
+        with pytest.raises(ConfigError, match="plain folder name"):
+            TrainConfig(run_name=name).validate()

@@ -4,7 +4,7 @@
 //!
 //! Why: a policy trained with the paper's demos learns a goal-directed field whose fixed
 //! point may sit just outside the 5 cm success ball, where the last, decisive step is never
-//! taken (REPRODUCTION.md, session 4). The paper's demos end at the real goal only when the
+//! taken (REPRODUCTION.md). The paper's demos end at the real goal only when the
 //! agent reached it; these segments show, from exactly the states where the agent stopped
 //! short, the step that finishes. They are plans by the same rules as SILP+'s checked
 //! roadmap edges: the goal's gripper-down configuration joins the roadmap as a node,
