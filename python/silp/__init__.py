@@ -5,7 +5,7 @@ re-exports them and adds gymnasium environments. Importing it registers the ids
 ``silp/Reach-Task1-v0``, ``silp/Reach-Task2-v0`` and ``silp/Reach-Task3-v0``.
 """
 
-from silp._silp import ACTION_SCALE, STATE_DIM, Env, NativePolicy, Robot, VecEnv, __version__, plan_demos_batch, prm_plan, record_mcap, split_seed
+from silp._silp import ACTION_SCALE, DEFAULT_SUCCESS_RADIUS, STATE_DIM, Env, NativePolicy, Robot, VecEnv, __version__, plan_demos_batch, prm_plan, record_mcap, split_seed
 from silp.errors import (
     EpisodeOverError,
     InvalidConfigError,
@@ -29,6 +29,7 @@ register_envs()
 
 __all__ = [
     "ACTION_SCALE",
+    "DEFAULT_SUCCESS_RADIUS",
     "STATE_DIM",
     "Env",
     "NativePolicy",

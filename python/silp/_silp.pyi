@@ -15,6 +15,7 @@ _ArrayLike: TypeAlias = npt.ArrayLike
 
 STATE_DIM: int
 ACTION_SCALE: float
+DEFAULT_SUCCESS_RADIUS: float
 __version__: str
 
 def split_seed(seed: int, index: int) -> int:
@@ -27,7 +28,7 @@ def record_mcap(
     episodes: int = 10,
     seed: int = 0,
     max_steps: int = 100,
-    success_radius: float = 0.05,
+    success_radius: float | None = None,
     scenario: str = "static",
     safety_filter: bool = False,
     safety_margin: float = 0.02,
@@ -45,7 +46,7 @@ def plan_demos_batch(
     strategy: str = "final",
     check_edges: bool = False,
     edge_resolution: float = 0.02,
-    success_radius: float = 0.05,
+    success_radius: float | None = None,
     seed: int = 0,
     finish_radius: float = 0.0,
     finish_max_actions: int = 4,
@@ -91,7 +92,7 @@ class Env:
         task: int | str | None = None,
         seed: int = 0,
         max_steps: int = 100,
-        success_radius: float = 0.05,
+        success_radius: float | None = None,
         action_mode: str = "clip",
         tool_length: float | None = None,
         urdf: str | PathLike[str] | None = None,
@@ -149,7 +150,7 @@ class VecEnv:
         num_envs: int = 1,
         seed: int = 0,
         max_steps: int = 100,
-        success_radius: float = 0.05,
+        success_radius: float | None = None,
         action_mode: str = "clip",
         tool_length: float | None = None,
         urdf: str | PathLike[str] | None = None,

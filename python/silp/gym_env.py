@@ -33,7 +33,7 @@ COLLISION_REWARD = -10.0
 SUCCESS_REWARD = 1.0
 
 
-def compute_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, success_radius: float = 0.05) -> np.ndarray:
+def compute_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, success_radius: float = _silp.DEFAULT_SUCCESS_RADIUS) -> np.ndarray:
     """The paper's reward for (batches of) achieved and desired goals.
 
     ``+1`` within ``success_radius``, ``-10`` where ``info`` says the step collided,

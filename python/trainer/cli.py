@@ -11,6 +11,8 @@ from pathlib import Path
 
 import tyro
 
+from silp import DEFAULT_SUCCESS_RADIUS
+
 from trainer.config import ConfigError, TrainConfig, preset_config, split_preset
 
 SUBCOMMANDS = {
@@ -72,7 +74,7 @@ class EvalConfig:
     """Only draws whose goal a PRM reaches from the start (silp-train's eval_reachable_only)."""
     max_steps: int = 100
     """Episode limit T."""
-    success_radius: float = 0.05
+    success_radius: float = DEFAULT_SUCCESS_RADIUS
     """Goal tolerance (m)."""
     workspace_exit: str = "collision"
     """What a motion out of the workspace does: collision or stay (silp-train's workspace_exit)."""

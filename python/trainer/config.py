@@ -9,6 +9,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from silp import DEFAULT_SUCCESS_RADIUS
+
 ALGOS = ("sac", "ddpg")
 METHODS = ("baseline", "her", "silp", "bc")
 HINDSIGHT = ("final", "closest", "random")
@@ -43,7 +45,7 @@ PRESETS: dict[str, dict] = {
     "paper": {"goal_delta": False, "silp_finish_radius": 0.0},
     "best": {
         "stay_fraction": 0.1, "prm_demos": 100, "prm_demos_from": "both", "q_filter_return": "finish",
-        "success_radius": 0.03, "eval_success_radius": 0.05, "actor_ema": (0.005, 0.001, 0.0002),
+        "success_radius": 0.03, "eval_success_radius": DEFAULT_SUCCESS_RADIUS, "actor_ema": (0.005, 0.001, 0.0002),
         "validation_episodes": 1000, "test_episodes": 1000,
     },
 }
@@ -113,7 +115,7 @@ class TrainConfig:
     """Gradient updates per epoch (IJCNN 2020: 64)."""
     max_steps: int = 100
     """Episode limit T."""
-    success_radius: float = 0.05
+    success_radius: float = DEFAULT_SUCCESS_RADIUS
     """Goal tolerance err in metres (SILP+, RAS 2023)."""
     workspace_exit: str = "collision"
     """What a motion that would take the TCP out of the paper's workspace (touching nothing)

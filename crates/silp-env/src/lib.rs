@@ -41,7 +41,7 @@ pub use env::{ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo};
 pub use error::{EnvError, Result};
 pub use policy::NativePolicy;
 pub use rapier_world::RapierScene;
-pub use reward::{distance, RewardConfig};
+pub use reward::{distance, RewardConfig, DEFAULT_SUCCESS_RADIUS};
 pub use safety_filter::{
     ConstraintKind, FilterOutcome, Filtered, LinearConstraint, SafetyFilter, SafetyFilterConfig,
 };

@@ -1,6 +1,10 @@
 //! The paper's dense reward (Sec. III-B "Rewards").
 
-/// Reward settings. Defaults: collision −10, success +1 within 0.05 m.
+/// The default success radius `err` (m): SILP+ (RAS 2023) uses 0.05; the paper leaves it
+/// open. Every default of the success radius (Python, the trainer, the CLI) is this one.
+pub const DEFAULT_SUCCESS_RADIUS: f64 = 0.05;
+
+/// Reward settings. Defaults: collision −10, success +1 within [`DEFAULT_SUCCESS_RADIUS`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RewardConfig {
     /// Success radius `err` (m). The paper leaves it open; SILP+ (RAS 2023) uses 0.05.
@@ -14,7 +18,7 @@ pub struct RewardConfig {
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
-            success_radius: 0.05,
+            success_radius: DEFAULT_SUCCESS_RADIUS,
             collision: -10.0,
             success: 1.0,
         }

@@ -35,7 +35,7 @@ pub fn parse_task(task: &Bound<'_, PyAny>) -> PyResult<TaskId> {
 pub fn make_config(
     task: &Bound<'_, PyAny>,
     max_steps: u32,
-    success_radius: f64,
+    success_radius: Option<f64>,
     action_mode: &str,
     tool_length: Option<f64>,
     urdf: Option<std::path::PathBuf>,
@@ -60,7 +60,7 @@ pub fn make_config(
         task: parse_task(task)?,
         max_steps,
         reward: RewardConfig {
-            success_radius,
+            success_radius: success_radius.unwrap_or(silp_env::DEFAULT_SUCCESS_RADIUS),
             ..RewardConfig::default()
         },
         action_mode,
@@ -158,7 +158,7 @@ impl Env {
     ///         centre drawn over the whole workspace instead of the authors' region).
     ///     seed: seed of the env's random stream (episodes and recovery actions).
     ///     max_steps: episode limit T.
-    ///     success_radius: goal tolerance err in metres.
+    ///     success_radius: goal tolerance err in metres (default DEFAULT_SUCCESS_RADIUS, 0.05).
     ///     action_mode: "clip" (clip finite out-of-range actions) or "strict" (raise).
     ///     tool_length: flange to TCP length in metres (default from the URDF, 0.235).
     ///     urdf: path of a URDF to use instead of the shipped UR5e.
@@ -181,14 +181,14 @@ impl Env {
     /// Raises:
     ///     UnknownNameError, InvalidConfigError, UrdfError, UrdfNotFoundError.
     #[new]
-    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
+    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=None, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         task: Option<&Bound<'_, PyAny>>,
         seed: u64,
         max_steps: u32,
-        success_radius: f64,
+        success_radius: Option<f64>,
         action_mode: &str,
         tool_length: Option<f64>,
         urdf: Option<std::path::PathBuf>,

@@ -42,7 +42,7 @@ fn source_name(s: DemoSource) -> &'static str {
 ///     strategy: hindsight goal when the real goal was missed: "final", "closest", "random".
 ///     check_edges: collision-check proximity edges along joint-space segments (SILP+).
 ///     edge_resolution: joint-space resolution of that check (rad).
-///     success_radius: goal tolerance of the relabelled rewards (m).
+///     success_radius: goal tolerance of the relabelled rewards (m; default DEFAULT_SUCCESS_RADIUS).
 ///     seed: seed of the "random" strategy.
 ///     finish_radius: goal-completion segments (ours, not the paper's): from every visited
 ///         state within this distance (m) of the real goal, the collision-checked straight
@@ -57,7 +57,7 @@ fn source_name(s: DemoSource) -> &'static str {
 /// Raises:
 ///     ShapeError, NonFiniteError, UnknownNameError, InvalidConfigError, InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=0.05, seed=0, finish_radius=0.0, finish_max_actions=4))]
+#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=None, seed=0, finish_radius=0.0, finish_max_actions=4))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan_demos_batch<'py>(
     py: Python<'py>,
@@ -68,7 +68,7 @@ pub fn plan_demos_batch<'py>(
     strategy: &str,
     check_edges: bool,
     edge_resolution: f64,
-    success_radius: f64,
+    success_radius: Option<f64>,
     seed: u64,
     finish_radius: f64,
     finish_max_actions: usize,
@@ -102,7 +102,7 @@ pub fn plan_demos_batch<'py>(
         check_edges,
         edge_resolution,
         reward: RewardConfig {
-            success_radius,
+            success_radius: success_radius.unwrap_or(silp_env::DEFAULT_SUCCESS_RADIUS),
             ..RewardConfig::default()
         },
         seed,

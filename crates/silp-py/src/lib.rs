@@ -25,6 +25,7 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<policy::NativePolicy>()?;
     m.add("STATE_DIM", silp_kin::STATE_DIM)?;
     m.add("ACTION_SCALE", silp_kin::ACTION_SCALE)?;
+    m.add("DEFAULT_SUCCESS_RADIUS", silp_env::DEFAULT_SUCCESS_RADIUS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(split_seed, m)?)?;
     m.add_function(wrap_pyfunction!(mcap::record_mcap, m)?)?;

@@ -32,7 +32,7 @@ use crate::errors::{env_err, silp_err};
 /// Raises:
 ///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
 #[pyfunction]
-#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=0.05, scenario="static", safety_filter=false, safety_margin=0.02, draws=None, workspace_exit="collision", collision_handling="store"))]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=None, scenario="static", safety_filter=false, safety_margin=0.02, draws=None, workspace_exit="collision", collision_handling="store"))]
 #[allow(clippy::too_many_arguments)]
 pub fn record_mcap<'py>(
     py: Python<'py>,
@@ -42,7 +42,7 @@ pub fn record_mcap<'py>(
     episodes: usize,
     seed: u64,
     max_steps: u32,
-    success_radius: f64,
+    success_radius: Option<f64>,
     scenario: &str,
     safety_filter: bool,
     safety_margin: f64,

@@ -98,7 +98,7 @@ impl VecEnv {
     ///
     /// Args: as `Env`, plus `num_envs` (>= 1).
     #[new]
-    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=0.05, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
+    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=None, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -106,7 +106,7 @@ impl VecEnv {
         num_envs: usize,
         seed: u64,
         max_steps: u32,
-        success_radius: f64,
+        success_radius: Option<f64>,
         action_mode: &str,
         tool_length: Option<f64>,
         urdf: Option<std::path::PathBuf>,
