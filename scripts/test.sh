@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Sets up (scripts/setup.sh) and runs every test: the Rust workspace, then Python.
+# Sets up (scripts/setup.sh) and runs every test: the Rust workspace, then Python, then the
+# wheel installed into a fresh venv (scripts/check_wheel.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/silp/target}"
@@ -10,4 +11,5 @@ export SILP_ENV_BIN="$CARGO_TARGET_DIR/release/silp-env"
 if [ -f python/silp/_silp.pyi ]; then
   .venv/bin/python -m mypy.stubtest silp._silp --ignore-missing-stub
 fi
+scripts/check_wheel.sh
 echo "all tests passed"

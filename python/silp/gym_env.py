@@ -93,7 +93,7 @@ class SilpReachEnv(gym.Env):
             raise _silp_errors().UnknownNameError(f"render_mode {render_mode!r}; this env has none (use the silp-env CLI for MCAP)")
         self._env = _silp.Env(task=task, **kwargs)
         self.observation_space = _spaces(self._env.robot)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.success_radius = self._env.success_radius
         self._seeded = False
 
@@ -133,18 +133,24 @@ class SilpVectorEnv(VectorEnv):
     """N SILP envs stepped in one native call (``silp.VecEnv``), same-step auto-reset.
 
     When env i finishes, ``infos["final_obs"]`` holds its last observation (a dict of
-    (N, ...) arrays, valid where ``infos["_final_obs"]`` is True) and the returned
-    observation is the first one of its next episode.
+    (N, ...) arrays, valid where ``infos["_final_obs"]`` is True), ``infos["final_info"]``
+    its last step's ``is_success`` / ``collided`` (valid where ``infos["_final_info"]``), and
+    the returned observation is the first one of its next episode. Every info key ``k`` has
+    gymnasium's mask ``_k``. Actions are float32 in the space (what SB3 and most libraries
+    send); any float dtype is accepted.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, task: int | str = 2, **kwargs: Any) -> None:
+    def __init__(self, num_envs: int = 1, task: int | str = 2, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+        # gymnasium's make_vec passes the spec's step limit: it is the env's own T.
+        if max_episode_steps is not None:
+            kwargs.setdefault("max_steps", max_episode_steps)
         self._venv = _silp.VecEnv(task=task, num_envs=num_envs, **kwargs)
         self.num_envs = num_envs
         robot = _silp.Robot(tool_length=kwargs.get("tool_length"), urdf=kwargs.get("urdf"))
         self.single_observation_space = _spaces(robot)
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
         self.success_radius = self._venv.success_radius
@@ -165,10 +171,14 @@ class SilpVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, dict]:
         obs, reward, terminated, truncated, collided, final_obs = self._venv.step(actions)
         done = terminated | truncated
-        infos: dict[str, Any] = {"is_success": terminated & ~collided, "collided": collided.copy()}
+        every = np.ones(self.num_envs, bool)
+        success = terminated & ~collided
+        infos: dict[str, Any] = {"is_success": success, "_is_success": every, "collided": collided.copy(), "_collided": every}
         if done.any():
             infos["final_obs"] = _split(final_obs.copy())
             infos["_final_obs"] = done.copy()
+            infos["final_info"] = {"is_success": success & done, "_is_success": done.copy(), "collided": collided & done, "_collided": done.copy()}
+            infos["_final_info"] = done.copy()
         return _split(obs.copy()), reward.copy(), terminated.copy(), truncated.copy(), infos
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
@@ -193,6 +203,6 @@ def register_envs() -> None:
             entry_point="silp.gym_env:SilpReachEnv",
             vector_entry_point="silp.gym_env:SilpVectorEnv",
             kwargs={"task": task},
-            max_episode_steps=None,
+            max_episode_steps=100,
             disable_env_checker=False,
         )

@@ -84,3 +84,28 @@ def test_stable_baselines3_her_replay_buffer_runs_unchanged():
     r = sample.rewards.numpy().ravel()
     ok = np.isclose(r, -d, atol=1e-5) | (r == 1.0) | (r == -10.0)
     assert ok.all()
+
+
+def test_gymnasium_conventions_spec_spaces_and_vector_infos():
+    """The spec carries T, actions are float32 boxes, and the vector env's infos carry
+    gymnasium's ``_key`` masks and a ``final_info`` for the envs that finished."""
+    spec = gym.spec("silp/Reach-Task2-v0")
+    assert spec.max_episode_steps == 100
+    env = gym.make("silp/Reach-Task2-v0")
+    assert env.action_space.dtype == np.float32
+    venv = gym.make_vec("silp/Reach-Task2-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    assert venv.unwrapped.native.max_steps == 100
+    venv.reset(seed=0)
+    finals = 0
+    for _ in range(120):
+        _, _, term, trunc, infos = venv.step(venv.action_space.sample())
+        assert infos["_is_success"].all() and infos["_collided"].all()
+        done = term | trunc
+        if done.any():
+            finals += int(done.sum())
+            np.testing.assert_array_equal(infos["_final_info"], done)
+            np.testing.assert_array_equal(infos["final_info"]["_is_success"], done)
+            assert not (infos["final_info"]["is_success"] & ~done).any()
+        else:
+            assert "final_info" not in infos
+    assert finals >= 4
