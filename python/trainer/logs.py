@@ -6,10 +6,12 @@ import csv
 from pathlib import Path
 
 COLUMNS = [
-    "epoch", "env_steps", "updates", "wall_s", "updates_per_s", "planner_s", "demos",
+    "epoch", "env_steps", "updates", "wall_s", "updates_per_s", "sps", "planner_s", "demos",
     "eval/success_rate", "eval/clean_success_rate", "eval/collision_rate", "eval/collisions_per_episode", "eval/episode_length",
-    "train/success_rate", "losses/critic", "losses/actor", "losses/bc", "charts/q_filter_rate", "charts/alpha",
+    "train/success_rate", "charts/episodic_return", "losses/critic", "losses/actor", "losses/bc", "losses/alpha",
+    "charts/q_filter_rate", "charts/alpha",
 ]
+"""The columns of every ``metrics.csv``, in order; TensorBoard shows the same ones (:func:`tb_tag`)."""
 
 
 def read_cell(v: str | None) -> float | str:
@@ -80,8 +82,23 @@ def plot_curves(rows: list[dict], path: Path, title: str) -> None:
     tmp.replace(path)
 
 
+PERF_COLUMNS = ("wall_s", "updates_per_s", "planner_s", "sps")
+"""Unprefixed ``metrics.csv`` columns that TensorBoard shows under ``perf/``; the others
+without a prefix go under ``charts/``."""
+
+
+def tb_tag(column: str) -> str:
+    """The TensorBoard tag of a ``metrics.csv`` column: the column itself where it has a
+    prefix (``eval/``, ``losses/``, ``charts/``, ...), else ``perf/`` or ``charts/``."""
+    if "/" in column:
+        return column
+    return ("perf/" if column in PERF_COLUMNS else "charts/") + column
+
+
 class TensorBoard:
-    """Scalars to TensorBoard (``torch.utils.tensorboard``; needs the tensorboard package)."""
+    """Scalars to TensorBoard (``torch.utils.tensorboard``; needs the tensorboard package),
+    against environment steps as ``global_step`` (as SB3 and cleanrl log, so that curves
+    overlay), every tag prefixed (:func:`tb_tag`)."""
 
     def __init__(self, logdir: Path) -> None:
         from torch.utils.tensorboard import SummaryWriter
@@ -90,8 +107,16 @@ class TensorBoard:
 
     def log(self, row: dict, step: int) -> None:
         for k, v in row.items():
-            if isinstance(v, (int, float)) and k != "epoch":
-                self.w.add_scalar(k, v, step)
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "epoch":
+                self.w.add_scalar(tb_tag(k), v, step)
+        self.w.flush()
+
+    def hparams(self, config: dict, final: dict) -> None:
+        """The run's settings (scalars and strings; lists as strings) beside its final
+        metrics, for TensorBoard's HParams view."""
+        hp = {k: (v if isinstance(v, (int, float, str, bool)) else str(v)) for k, v in config.items() if v is not None}
+        metrics = {"hparam/" + k: v for k, v in final.items() if isinstance(v, (int, float)) and not isinstance(v, bool) and k.startswith(("eval/", "test"))}
+        self.w.add_hparams(hp, metrics, run_name=".")
         self.w.flush()
 
     def close(self) -> None:

@@ -96,6 +96,7 @@ class Trainer:
         self.updates = 0
         self.wall = 0.0
         self.planner_s = 0.0
+        self.episodic_return = float("nan")
         self.rows: list[dict] = []
         self.last_good: Path | None = None
         self.dir = cfg.run_dir
@@ -243,6 +244,7 @@ class Trainer:
                 self.planner_s += time.perf_counter() - t0
                 if len(obs):
                     self.demos.add_episode(obs, act, rew, next_obs, done, demo_return=demo_return)
+        self.episodic_return = float(np.mean([e.rew[: e.length[i], i].sum() for i in range(len(e.length))]))
         return float(e.success.mean())
 
     def update(self) -> dict[str, float]:
@@ -333,11 +335,12 @@ class Trainer:
                         "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
                         "wall_s": round(self.wall, 3), "updates_per_s": self.updates / max(self.wall, 1e-9),
                         "planner_s": round(self.planner_s, 4), "demos": len(self.demos) if self.demos is not None else 0,
-                        "train/success_rate": train_sr, **metrics,
+                        "sps": self.env_steps / max(self.wall, 1e-9), "train/success_rate": train_sr,
+                        "charts/episodic_return": self.episodic_return, **metrics,
                         **self.evaluate(),
                     }
                     self.rows.append(row)
-                    tb.log(row, self.epoch)
+                    tb.log(row, self.env_steps)
                     write_csv(self.dir / "metrics.csv", self.rows)
                     if bar is not None:
                         post = {"success": f"{row['eval/success_rate']:.2f}"}
@@ -348,6 +351,8 @@ class Trainer:
                     self.save()
                 if bar is not None:
                     bar.update(1)
+            if self.rows:
+                tb.hparams(json.loads(cfg.to_json()), self.rows[-1])
         finally:
             if bar is not None:
                 bar.close()

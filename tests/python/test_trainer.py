@@ -995,3 +995,24 @@ def test_corrupt_or_malformed_checkpoints_are_named_errors_and_nothing_trains(tm
     for name in ("../x", "a/b", ".."):
         with pytest.raises(ConfigError, match="plain folder name"):
             TrainConfig(run_name=name).validate()
+
+
+def test_tensorboard_logs_against_env_steps_with_prefixed_tags_and_hparams(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    train(tmp_path, "--method", "baseline", "--run-name", "r")
+    rows = metrics(tmp_path / "r")
+    acc = EventAccumulator(str(tmp_path / "r" / "tb"))
+    acc.Reload()
+    tags = acc.Tags()["scalars"]
+    assert all("/" in t for t in tags), tags
+    for t in ("perf/wall_s", "perf/sps", "charts/env_steps", "charts/episodic_return", "eval/success_rate"):
+        assert t in tags, t
+    steps = [e.step for e in acc.Scalars("eval/success_rate")]
+    assert steps == [int(r["env_steps"]) for r in rows]
+    ret = [e.value for e in acc.Scalars("charts/episodic_return")]
+    np.testing.assert_allclose(ret, [float(r["charts/episodic_return"]) for r in rows], rtol=1e-6)
+    assert all(-10.0 * 20 <= v <= 1.0 for v in ret)
+    final = {t: acc.Scalars(t)[-1].value for t in tags if t.startswith("hparam/")}
+    assert final["hparam/eval/success_rate"] == pytest.approx(float(rows[-1]["eval/success_rate"]))
+    assert "losses/alpha" in rows[-1] and "sps" in rows[-1]
