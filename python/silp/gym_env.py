@@ -25,6 +25,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from silp import _silp
+from silp.render import render_rgb
 
 __all__ = ["SilpReachEnv", "SilpVectorEnv", "compute_reward", "register_envs"]
 
@@ -81,17 +82,19 @@ class SilpReachEnv(gym.Env):
 
     Args:
         task: 1, 2 or 3 (the paper's tasks), or "task2-wide" / "task3-wide".
-        render_mode: not supported (use the ``silp-env`` CLI's MCAP output), must be None.
+        render_mode: None or ``"rgb_array"`` (``render()`` returns a 240 x 320 RGB frame,
+            :mod:`silp.render`; for recorded rollouts with every detail use MCAP).
         **kwargs: forwarded to ``silp.Env`` (max_steps, success_radius, action_mode,
             tool_length, urdf, workspace_exit, collision_handling, recovery_tries).
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, task: int | str = 2, render_mode: str | None = None, **kwargs: Any) -> None:
-        if render_mode is not None:
-            raise _silp_errors().UnknownNameError(f"render_mode {render_mode!r}; this env has none (use the silp-env CLI for MCAP)")
+        _check_render_mode(render_mode)
+        self.render_mode = render_mode
         self._env = _silp.Env(task=task, **kwargs)
+        self._robot = self._env.robot
         self.observation_space = _spaces(self._env.robot)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.success_radius = self._env.success_radius
@@ -114,6 +117,13 @@ class SilpReachEnv(gym.Env):
         state, reward, terminated, truncated, collided, success, clipped = self._env.step(action)
         info = {"is_success": success, "collided": collided, "clipped": clipped, "executed_action": self._env.last_action}
         return _split(state), reward, terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        """The current state as a (240, 320, 3) uint8 frame with ``render_mode="rgb_array"``
+        (the step clock is 10 Hz: one step is 0.1 s), else None."""
+        if self.render_mode is None:
+            return None
+        return render_rgb(self._robot, self._env.observation(), self.success_radius)
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Vectorised reward, equal to what ``step`` returns for the same goals and info."""
@@ -140,15 +150,21 @@ class SilpVectorEnv(VectorEnv):
     send); any float dtype is accepted.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, num_envs: int = 1, task: int | str = 2, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self, num_envs: int = 1, task: int | str = 2, max_episode_steps: int | None = None, render_mode: str | None = None, **kwargs: Any
+    ) -> None:
+        _check_render_mode(render_mode)
+        self.render_mode = render_mode
         # gymnasium's make_vec passes the spec's step limit: it is the env's own T.
         if max_episode_steps is not None:
             kwargs.setdefault("max_steps", max_episode_steps)
         self._venv = _silp.VecEnv(task=task, num_envs=num_envs, **kwargs)
         self.num_envs = num_envs
         robot = _silp.Robot(tool_length=kwargs.get("tool_length"), urdf=kwargs.get("urdf"))
+        self._robot = robot
+        self._state: np.ndarray | None = None
         self.single_observation_space = _spaces(robot)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
@@ -166,6 +182,7 @@ class SilpVectorEnv(VectorEnv):
             seed = int(np.random.SeedSequence().entropy % (2**63))
         self._seeded = True
         obs = self._venv.reset(seed).copy()
+        self._state = obs
         return _split(obs), {}
 
     def step(self, actions: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -179,11 +196,24 @@ class SilpVectorEnv(VectorEnv):
             infos["_final_obs"] = done.copy()
             infos["final_info"] = {"is_success": success & done, "_is_success": done.copy(), "collided": collided & done, "_collided": done.copy()}
             infos["_final_info"] = done.copy()
-        return _split(obs.copy()), reward.copy(), terminated.copy(), truncated.copy(), infos
+        self._state = obs.copy()
+        return _split(self._state), reward.copy(), terminated.copy(), truncated.copy(), infos
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One (240, 320, 3) uint8 frame per env of the current states with
+        ``render_mode="rgb_array"`` (a finished env shows its next episode's start), else None."""
+        if self.render_mode is None or self._state is None:
+            return None
+        return tuple(render_rgb(self._robot, s, self.success_radius) for s in self._state)
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Vectorised reward (see :func:`compute_reward`)."""
         return compute_reward(achieved_goal, desired_goal, info, self.success_radius)
+
+
+def _check_render_mode(mode: str | None) -> None:
+    if mode not in (None, "rgb_array"):
+        raise _silp_errors().UnknownNameError(f"render_mode {mode!r}; valid: None, 'rgb_array' (the silp-env CLI writes MCAP for Foxglove)")
 
 
 def _silp_errors() -> Any:

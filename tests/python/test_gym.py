@@ -63,8 +63,44 @@ def test_vector_env_same_step_autoreset():
 
 
 def test_render_mode_rejected():
-    with pytest.raises(silp.UnknownNameError):
+    with pytest.raises(silp.UnknownNameError, match="rgb_array"):
         silp.SilpReachEnv(render_mode="human")
+
+
+def test_rgb_array_frames_show_the_scene_and_follow_the_arm():
+    from silp.render import GOAL_COLOR, HEIGHT, OBSTACLE_COLOR, WIDTH
+
+    env = gym.make("silp/Reach-Task2-v0", render_mode="rgb_array")
+    env.reset(seed=3)
+    f0 = env.render()
+    assert f0.shape == (HEIGHT, WIDTH, 3) and f0.dtype == np.uint8
+    for color in (GOAL_COLOR, OBSTACLE_COLOR):
+        assert (f0 == color).all(-1).sum() > 50, color  # in both views
+    moved = 0
+    for _ in range(5):
+        env.step(np.array([1.0, 0.0, 0.0], np.float32))
+        moved += int((env.render() != f0).any())
+    assert moved == 5
+    plain = gym.make("silp/Reach-Task2-v0")
+    plain.reset(seed=0)
+    assert plain.render() is None
+    venv = silp.SilpVectorEnv(num_envs=3, render_mode="rgb_array")
+    venv.reset(seed=1)
+    frames = venv.render()
+    assert len(frames) == 3 and all(f.shape == (HEIGHT, WIDTH, 3) for f in frames)
+    assert (frames[0] != frames[1]).any()
+
+
+def test_stable_baselines3_make_vec_env_and_its_rgb_render():
+    """SB3's make_vec_env asks for render_mode="rgb_array" and falls back only on TypeError."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    venv = make_vec_env("silp/Reach-Task1-v0", n_envs=2, seed=0)
+    venv.reset()
+    venv.step(np.zeros((2, 3), np.float32))
+    frames = venv.get_images()
+    assert len(frames) == 2 and frames[0].shape == (240, 320, 3)
+    venv.close()
 
 
 def test_stable_baselines3_her_replay_buffer_runs_unchanged():
