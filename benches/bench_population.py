@@ -1,0 +1,94 @@
+"""Time of one SAC update per run: a population of R runs updated as one
+(trainer/population.py) against the single-run ``Agent`` update, hand-written
+(``update_impl="manual"``) and autograd. The paper's networks (512, 256, 64), batch 256,
+method baseline, one torch thread.
+
+Each round runs one block of updates of every contender, side by side; the table gives
+medians over rounds of the ms an update costs per run, and of the per-round ratio of each
+single-run update's time to the population's time per run (> 1: the population is faster).
+Batches are drawn before timing; the timed work includes turning them into tensors.
+
+Usage: python benches/bench_population.py [--runs 1,2,5,10] [--block 5] [--rounds 5] [--warmup 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from trainer.agent import Agent
+from trainer.config import TrainConfig
+from trainer.population import PopulationSAC, stack_batches
+from trainer.replay import Batch
+
+CPU = torch.device("cpu")
+BATCH = 256
+
+
+def random_batch(rng: np.random.Generator) -> Batch:
+    """A batch of the trainer's shapes and ranges (states ~ N(0, 1), rewards in [-1, 0])."""
+    n = BATCH
+    f = np.float32
+    return Batch(rng.normal(size=(n, 15)).astype(f), rng.uniform(-1, 1, (n, 3)).astype(f), -rng.random(n, dtype=f),
+                 rng.normal(size=(n, 15)).astype(f), (rng.random(n) < 0.05).astype(f), np.ones(n, f), np.full(n, -np.inf, f))
+
+
+def agent(seed: int, impl: str) -> Agent:
+    torch.manual_seed(seed)
+    return Agent(TrainConfig(method="baseline", seed=seed, update_impl=impl), CPU)
+
+
+def single_run(impl: str, batches: list[Batch]) -> Callable[[int], object]:
+    """Updates ``k`` of one ``Agent``, cycling through ``batches``."""
+    a = agent(0, impl)
+    return lambda k: a.update(batches[k % len(batches)])
+
+
+def population(runs: int, batches: list[list[Batch]]) -> Callable[[int], object]:
+    """Update ``k`` of a population of ``runs`` runs, run i cycling through ``batches[i]``."""
+    pop = PopulationSAC.from_agents([agent(seed, "autograd") for seed in range(runs)])
+    return lambda k: pop.update(stack_batches([bs[k % len(bs)] for bs in batches[:runs]], CPU))
+
+
+def block_ms(update: Callable[[int], object], start: int, n: int) -> float:
+    t0 = time.perf_counter()
+    for k in range(start, start + n):
+        update(k)
+    return (time.perf_counter() - t0) * 1e3 / n
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--runs", default="1,2,5,10", help="comma list of population sizes R")
+    p.add_argument("--block", type=int, default=5, help="updates per timed block")
+    p.add_argument("--rounds", type=int, default=5, help="blocks per contender (one per round)")
+    p.add_argument("--warmup", type=int, default=3, help="untimed updates per contender first")
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    sizes = [int(r) for r in a.runs.split(",")]
+    rng = np.random.default_rng(0)
+    batches = [[random_batch(rng) for _ in range(a.block)] for _ in range(max(sizes))]
+    # name -> (update, runs it serves)
+    contenders = {"single manual": (single_run("manual", batches[0]), 1), "single autograd": (single_run("autograd", batches[0]), 1)}
+    contenders |= {f"population R={r}": (population(r, batches), r) for r in sizes}
+    for update, _ in contenders.values():
+        for k in range(a.warmup):
+            update(k)
+    per_run: dict[str, list[float]] = {name: [] for name in contenders}
+    for i in range(a.rounds):
+        for name, (update, runs) in contenders.items():
+            per_run[name].append(block_ms(update, a.warmup + i * a.block, a.block) / runs)
+    print(f"one torch thread, hidden (512, 256, 64), batch {BATCH}, {a.rounds} rounds of {a.block} updates; medians over rounds")
+    print(f"{'contender':<18} {'ms/update/run':>14} {'manual / this':>14} {'autograd / this':>16}")
+    for name, times in per_run.items():
+        ratios = [statistics.median([s / t for s, t in zip(per_run[single], times)]) for single in ("single manual", "single autograd")]
+        print(f"{name:<18} {statistics.median(times):>14.2f} {ratios[0]:>14.2f} {ratios[1]:>16.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,294 @@
+"""R independent SAC learners updated as one: every layer of every run is one batched
+product (``torch.baddbmm``), so the per-op overhead of an update is paid once for the
+population instead of once per run.
+
+The math is ``Agent.update``'s autograd SAC path (trainer/agent.py) without demonstrations
+(methods baseline and her): twin plain-MLP critics, the tanh-Gaussian actor of
+``networks.Actor``, the auto-tuned temperature, Polyak-averaged target critics. Each
+parameter is stacked with a leading run dimension, run-major: weights (R, n, out, in),
+biases (R, n, out), the log-temperature (R, 1, 1), with n = 1 for the actor's layers and
+n = 2 for the twin critics'. Exactness: each run's losses read only its own slices and are
+summed over runs, so each slice's gradient is that run's single-run gradient; Adam is
+elementwise, so one Adam over the stacked tensors is R Adams (with one step count, shared:
+the runs of a population step together).
+
+Noise contract: run i draws its reparameterisation noise from its own ``torch.Generator``,
+seeded ``seeds[i]``, in ``Agent.update``'s order (a (B, 3) standard normal for the TD
+target's actions, then one for the actor loss's). Its noise therefore depends neither on R
+nor on the other runs, and run i follows an ``Agent`` whose global torch generator was
+seeded ``seeds[i]`` before its first update, with nothing else drawing from it in between
+(tests/python/test_population.py). The generators drive updates only; acting still draws
+from the global generator, and their state is not part of ``Agent``'s checkpoint.
+
+Why ``baddbmm`` rather than ``torch.func.stack_module_state`` + ``vmap``: it measured
+faster. Forward and backward of R paper critics (21-512-256-64-1, batch 256, one thread;
+scratch timing on a loaded 2-core Zen 3, medians of 9 interleaved blocks), ms: R = 1: 4.05
+against vmap's 5.06; R = 2: 8.84 / 9.83; R = 5: 23.2 / 24.3; R = 10: 50.0 / 58.2
+(vmap 1.07-1.27x slower).
+
+What it buys on CPU is the per-op overhead only: at the paper's sizes an update is
+product-bound (benches/bench_population.py), so a run costs about what a single-run
+autograd update does, and more than the hand-written one (trainer/manual_sac.py), which
+also does fewer products.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+from trainer.agent import Agent, TensorBatch, polyak
+from trainer.config import TrainConfig, manual_supported
+from trainer.manual_sac import adam_step, scalar_adam_step
+from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, GoalDelta
+from trainer.replay import ACT, Batch
+
+LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
+
+OPTIMISERS = {"actor": "actor_opt", "critics": "critic_opt", "log_alpha": "alpha_opt"}
+"""The ``Agent`` optimiser of each optimised group of :func:`run_tensors`."""
+
+METRICS = ("losses/critic", "losses/actor", "losses/alpha", "charts/alpha")
+
+
+def unsupported(cfg: TrainConfig) -> list[str]:
+    """What in ``cfg`` a population update does not implement (empty when it is covered)."""
+    checks = {
+        f"algo {cfg.algo}": cfg.algo != "sac",
+        f"method {cfg.method} (demonstrations)": cfg.method not in ("baseline", "her"),
+        "critic_layer_norm, critic_model_features or critic_reward_model": not manual_supported(cfg),
+        f"matmul_precision {cfg.matmul_precision}": cfg.matmul_precision != "fp32",
+        "obs_norm": cfg.obs_norm,
+        "actor_ema": bool(cfg.actor_ema),
+    }
+    return [name for name, bad in checks.items() if bad]
+
+
+def shared_settings(cfg: TrainConfig) -> dict:
+    """The fields every run of a population must agree on: a run's identity less its seed."""
+    return {k: v for k, v in cfg.identity().items() if k != "seed"}
+
+
+def run_tensors(agent: Agent) -> dict[str, list[list[torch.Tensor]]]:
+    """One run's learnt tensors by group: per position (Linear weight, bias, in layer order;
+    the actor's body, then its mu and log_std heads), that tensor of each of the group's nets."""
+    return {
+        "actor": [[p] for p in agent.actor.parameters()],
+        "critics": [list(ps) for ps in zip(*(c.parameters() for c in agent.critics))],
+        "critics_target": [list(ps) for ps in zip(*(c.parameters() for c in agent.critics_target))],
+        "log_alpha": [[agent.log_alpha]],
+    }
+
+
+def stack_runs(per_run: Sequence[Sequence[torch.Tensor]]) -> torch.Tensor:
+    """The (R, n, ...) stack of ``per_run[r]``, run r's n tensors of one position."""
+    return torch.stack([torch.stack(list(ts)) for ts in per_run])
+
+
+def stack_adam_state(opts: list[torch.optim.Optimizer], per_run: list[list[torch.Tensor]]) -> dict | None:
+    """The Adam state of one stacked position from the runs' optimisers (``per_run[r]``: run
+    r's tensors of that position); None before the first step.
+
+    Raises:
+        ValueError: the runs have not taken the same number of steps.
+    """
+    per_run_states: list[list[dict]] = [[opt.state.get(t, {}) for t in ts] for opt, ts in zip(opts, per_run)]
+    states = [st for sts in per_run_states for st in sts]
+    if not any(states):
+        return None
+    steps = sorted({float(st["step"]) if st else 0.0 for st in states})
+    if len(steps) > 1:
+        raise ValueError(f"the runs have taken different numbers of optimiser steps ({steps}); a population steps together")
+    moments = {key: stack_runs([[st[key] for st in sts] for sts in per_run_states]) for key in ("exp_avg", "exp_avg_sq")}
+    return {"step": states[0]["step"].clone(), **moments}
+
+
+def stack_batches(batches: Sequence[Batch], device: torch.device) -> TensorBatch:
+    """One batch per run, as the (R, B, ...) float32 tensors :meth:`PopulationSAC.update` takes."""
+    return TensorBatch(*(torch.as_tensor(np.stack(field), dtype=torch.float32, device=device) for field in zip(*batches)))
+
+
+def stacked_linear(weight: torch.Tensor, bias: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """``x W^T + b`` for each of the R * n nets: weight (R, n, out, in), bias (R, n, out), x (R * n, B, in)."""
+    return torch.baddbmm(bias.flatten(0, 1).unsqueeze(1), x, weight.flatten(0, 1).transpose(1, 2))
+
+
+def stacked_mlp(params: Sequence[torch.Tensor], x: torch.Tensor, relu_last: bool) -> torch.Tensor:
+    """``networks.mlp`` (ReLU between the layers, and after the last with ``relu_last``) for
+    stacked nets; ``params`` alternates weights and biases as :func:`stacked_linear` takes them."""
+    h = x
+    n = len(params) // 2
+    for k in range(n):
+        h = stacked_linear(params[2 * k], params[2 * k + 1], h)
+        if k < n - 1 or relu_last:
+            h = torch.relu(h)
+    return h
+
+
+class PopulationSAC:
+    """R SAC learners (same configuration but the seed) with stacked parameters, updated
+    together; build with :meth:`from_agents`, write back with :meth:`unstack`."""
+
+    def __init__(self, cfgs: list[TrainConfig], seeds: Sequence[int], params: dict[str, list[torch.Tensor]],
+                 adam_states: dict[str, list[dict | None]]) -> None:
+        self.cfgs, self.cfg = cfgs, cfgs[0]
+        self.runs = len(cfgs)
+        self.params = params
+        self.device = params["actor"][0].device
+        for name in OPTIMISERS:
+            for p in params[name]:
+                p.requires_grad_()
+        self.actor, self.critics, self.critics_target = params["actor"], params["critics"], params["critics_target"]
+        self.log_alpha = params["log_alpha"][0]
+        self.optimisers = {
+            "actor": torch.optim.Adam(self.actor, lr=self.cfg.actor_lr, fused=True),
+            "critics": torch.optim.Adam(self.critics, lr=self.cfg.critic_lr, fused=True),
+            "log_alpha": torch.optim.Adam([self.log_alpha], lr=self.cfg.alpha_lr),
+        }
+        for name, opt in self.optimisers.items():
+            for p, st in zip(params[name], adam_states[name]):
+                if st is not None:
+                    opt.state[p] = st
+        self.target_entropy = float(self.cfg.target_entropy)
+        self.pre = GoalDelta() if self.cfg.goal_delta else nn.Identity()
+        self.generators = [torch.Generator(self.device).manual_seed(int(s)) for s in seeds]
+
+    @classmethod
+    def from_agents(cls, agents: Sequence[Agent], seeds: Sequence[int] | None = None) -> "PopulationSAC":
+        """A population holding copies of the agents' networks, temperatures and optimiser
+        states; run i's noise generator is seeded ``seeds[i]`` (default: its ``cfg.seed``).
+
+        Raises:
+            ValueError: a configuration the population does not implement, runs whose
+                settings differ in more than the seed, or runs at different optimiser steps.
+        """
+        if not agents:
+            raise ValueError("a population needs at least one agent")
+        cfgs = [a.cfg for a in agents]
+        missing = unsupported(cfgs[0])
+        if missing:
+            raise ValueError(f"PopulationSAC does not implement {', '.join(missing)}; use Agent.update")
+        if any(shared_settings(c) != shared_settings(cfgs[0]) for c in cfgs[1:]):
+            raise ValueError("the runs of a population may differ only in their seed")
+        if any(a.device != agents[0].device for a in agents):
+            raise ValueError("the runs of a population must be on one device")
+        seeds = [c.seed for c in cfgs] if seeds is None else list(seeds)
+        if len(seeds) != len(agents):
+            raise ValueError(f"{len(agents)} agents need {len(agents)} seeds, got {len(seeds)}")
+        per_run = [run_tensors(a) for a in agents]
+        with torch.no_grad():
+            params = {name: [stack_runs([run[name][k] for run in per_run]) for k in range(len(group))] for name, group in per_run[0].items()}
+            adam_states = {
+                name: [stack_adam_state([getattr(a, attr) for a in agents], [run[name][k] for run in per_run]) for k in range(len(per_run[0][name]))]
+                for name, attr in OPTIMISERS.items()
+            }
+        return cls(cfgs, seeds, params, adam_states)
+
+    def unstack(self, i: int, into: Agent | None = None) -> Agent:
+        """Run i as a single-run ``Agent``: its networks, target critics, temperature and
+        optimiser states copied into ``into`` (default: a new ``Agent`` of run i's config,
+        built without moving torch's global generator)."""
+        if into is None:
+            with torch.random.fork_rng(devices=[]):
+                into = Agent(self.cfgs[i], self.device)
+        elif shared_settings(into.cfg) != shared_settings(self.cfg):
+            raise ValueError("the agent's settings differ from the population's in more than the seed")
+        tensors = run_tensors(into)
+        with torch.no_grad():
+            for name, group in tensors.items():
+                for stacked, ts in zip(self.params[name], group):
+                    for j, t in enumerate(ts):
+                        t.copy_(stacked[i, j])
+        for name, attr in OPTIMISERS.items():
+            opt, agent_opt = self.optimisers[name], getattr(into, attr)
+            for stacked, ts in zip(self.params[name], tensors[name]):
+                st = opt.state.get(stacked)
+                for j, t in enumerate(ts):
+                    if st:
+                        agent_opt.state[t] = {"step": st["step"].clone(), "exp_avg": st["exp_avg"][i, j].clone(),
+                                              "exp_avg_sq": st["exp_avg_sq"][i, j].clone()}
+                    else:
+                        agent_opt.state.pop(t, None)
+        return into
+
+    def to_agents(self, into: Sequence[Agent] | None = None) -> list[Agent]:
+        """Every run as an ``Agent`` (:meth:`unstack`), into ``into`` when given."""
+        if into is not None and len(into) != self.runs:
+            raise ValueError(f"{self.runs} runs need {self.runs} agents, got {len(into)}")
+        return [self.unstack(i, None if into is None else into[i]) for i in range(self.runs)]
+
+    # ---- learning -----------------------------------------------------------------------
+    def noise(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Each run's two (B, 3) standard normals, from its own generator in
+        ``Agent.update``'s order: (R, B, 3) for the TD target, then for the actor loss."""
+        eps = torch.empty(self.runs, 2, batch, ACT, device=self.device)
+        for i, g in enumerate(self.generators):
+            eps[i, 0].normal_(generator=g)
+            eps[i, 1].normal_(generator=g)
+        return eps[:, 0], eps[:, 1]
+
+    def sample(self, x: torch.Tensor, eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``Actor.sample`` of every run, for pre-processed states (R, B, d) and noise
+        (R, B, 3): the tanh-squashed sample and its log-probability (R, B)."""
+        p = self.actor  # the body's weights and biases, then mu's and log_std's (run_tensors)
+        h = stacked_mlp(p[:-4], x, relu_last=True)
+        mu = stacked_linear(p[-4], p[-3], h)
+        log_std = stacked_linear(p[-2], p[-1], h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        std = log_std.exp()
+        u = mu + std * eps
+        a = torch.tanh(u)
+        logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
+        logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
+        return a, logp
+
+    def q(self, critics: list[torch.Tensor], x: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """Both critics of every run: (R, 2, B) from states (R, B, d) and actions (R, B, 3)."""
+        inp = torch.cat([x, act], -1)
+        r, b, d = inp.shape
+        return stacked_mlp(critics, inp.unsqueeze(1).expand(r, 2, b, d).reshape(2 * r, b, d), relu_last=False).view(r, 2, b)
+
+    def update(self, b: TensorBatch) -> dict[str, np.ndarray]:
+        """One gradient step of every run on its own rows of ``b`` (fields (R, B, ...), as
+        :func:`stack_batches` makes them). Returns ``Agent.update``'s logged values, each
+        as an (R,) array."""
+        cfg = self.cfg
+        x, x2 = self.pre(b.obs), self.pre(b.next_obs)
+        eps_next, eps = self.noise(x.shape[1])
+        alpha = self.log_alpha.detach().exp()[:, 0]  # (R, 1)
+        with torch.no_grad():
+            a2, logp2 = self.sample(x2, eps_next)
+            q_next = self.q(self.critics_target, x2, a2)
+            y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(q_next[:, 0], q_next[:, 1]) - alpha * logp2)
+            if cfg.q_target_max is not None:
+                y = y.clamp(max=cfg.q_target_max)
+        per_critic = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1)
+        critic_loss = per_critic[:, 0] + per_critic[:, 1]
+        self.step("critics", critic_loss)
+
+        a, logp = self.sample(x, eps)
+        qa = self.q(self.critics, x, a)
+        actor_loss = (alpha * logp - torch.min(qa[:, 0], qa[:, 1])).mean(-1)
+        self.step("actor", actor_loss)
+
+        alpha_loss = -(self.log_alpha[:, 0] * (logp.detach() + self.target_entropy)).mean(-1)
+        self.step("log_alpha", alpha_loss)
+        polyak(self.critics_target, self.critics, cfg.tau)
+        values = torch.stack([critic_loss, actor_loss, alpha_loss, alpha[:, 0]]).detach().cpu().numpy()
+        return dict(zip(METRICS, values))
+
+    def step(self, name: str, losses: torch.Tensor) -> None:
+        """An Adam step of group ``name`` on the sum of the runs' ``losses`` (R,): each run's
+        slice gets its own loss's gradient. ``backward`` rather than ``autograd.grad``: its
+        ``.grad`` has the parameter's strides (a weight's raw gradient is a transposed view),
+        which the fused Adam kernel needs, as it pairs elements in memory order."""
+        opt = self.optimisers[name]
+        opt.zero_grad(set_to_none=True)
+        losses.sum().backward(inputs=self.params[name])
+        if name == "log_alpha":
+            scalar_adam_step(opt)
+        else:
+            adam_step(opt)
