@@ -1,8 +1,9 @@
 """Final success of finished runs on both evaluation sets: the first 100 draws (every run
-before session 6) and the first 100 reachable draws (``eval_reachable_only``, the default
-since). Each run's exported actor (``actor.safetensors``, the policy after its last epoch)
-is evaluated deterministically on the run's own task; the full-set figure must equal the
-last row of its ``metrics.csv`` (printed beside it as a check).
+before the reachable set, 2026-12-15) and the first 100 reachable draws
+(``eval_reachable_only``, the default since). Each run's exported actor
+(``actor.safetensors``, the policy after its last epoch) is evaluated deterministically on
+the run's own task; the full-set figure must equal the last row of its ``metrics.csv``
+(printed beside it as a check).
 
 Usage: python benches/reeval_reachable.py RUNS_DIR [RUNS_DIR ...] [--episodes 100]
 Prints one JSON line per run, then a Markdown table grouped by (task, algo, method).

@@ -3,8 +3,8 @@ goal the policy sees moved k times as far from the end effector (same direction)
 several k, and prints the success rate against the real goal for each.
 
 A policy whose failures are stalls just outside the success ball succeeds more often for
-k > 1 (session 4: the 64 % SAC-SILP Task 2 policy of results/task2_v2 reached 76 % at
-k = 1.5). A diagnostic only: the trainer never does this.
+k > 1 (the 64 % SAC-SILP Task 2 policy of results/goal-delta/task2_sac_silp_gd_s1 reached 76 %
+at k = 1.5). A diagnostic only: the trainer never does this.
 
 Usage: python benches/undershoot_probe.py RUN_DIR [--episodes 100] [--k 1,1.5,2,3]
 (RUN_DIR holds config.json and actor.safetensors.) Prints one JSON line.
