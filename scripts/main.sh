@@ -5,9 +5,9 @@
 # run that was cut off. Budget: EPOCHS (default 300 of the paper's 1000; each epoch is 10
 # episodes and 64 updates), e.g. `EPOCHS=1000 ./scripts/main.sh` for the paper's protocol.
 # The exported policy is a running average of the actor's weights (--actor-ema 0.0002
-# --export-ema, ours; training is unchanged by it): with these settings at epoch 300 it
-# evaluated at 87 and 87 % against the actor's 81 and 75 % (seeds 0 and 1,
-# REPRODUCTION.md); curves.png has both. At the end the actor and the average
+# --export-ema, ours; training is unchanged by it): with these settings at epoch 300, on the
+# first reading of Task 2, it evaluated at 87 and 87 % against the actor's 81 and 75 % (seeds
+# 0 and 1, REPRODUCTION.md); curves.png has both. At the end the actor and the average
 # also run once on 1000 test episodes of their own (--test-episodes, the test/ and
 # test_ema0.0002/ columns of the last metrics row; ~1 min).
 set -euo pipefail
