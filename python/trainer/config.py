@@ -264,7 +264,7 @@ class TrainConfig:
     reaches the goal, so the filter only guards against the critic's own errors there (ours)."""
     silp_finish_radius: float = 0.15
     """Goal-completion demos (ours, not the paper's; on by default,
-    REPRODUCTION.md "Latest results"): from every visited state within this distance (m) of
+    REPRODUCTION.md "Deviations from the paper, and the options we measured"): from every visited state within this distance (m) of
     the real goal, the planned, collision-checked straight joint move into it joins the
     demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
     bc_demos: int = 10_000
