@@ -210,6 +210,17 @@ def test_unknown_policy_lists_the_valid_policies(binary: Path, tmp_path: Path) -
     assert "valid: random, prm, or a path to an actor .safetensors file" in proc.stderr, proc.stderr
 
 
+@pytest.mark.parametrize("k", ["0", "1001", str(2**40), str(2**62)])
+def test_bad_prm_sizes_fail_before_the_output_is_touched(binary: Path, tmp_path: Path, k: str) -> None:
+    out = tmp_path / "x.mcap"
+    out.write_bytes(b"a previous file")
+    proc = run(binary, "rollout", "--task", "2", "--episodes", "2", "--policy", "prm", "--prm-k", k, "--out", str(out))
+    assert proc.returncode == 1 and "panicked" not in proc.stderr, proc.stderr
+    assert "MAX_PRM_K" in proc.stderr, proc.stderr
+    assert out.read_bytes() == b"a previous file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap"], "no temporary file left"
+
+
 def test_unwritable_output_fails_naming_the_path(binary: Path) -> None:
     proc = run(binary, "rollout", "--task", "1", "--episodes", "1", "--out", "/nonexistent/dir/x.mcap")
     assert proc.returncode != 0

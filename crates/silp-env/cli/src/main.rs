@@ -283,6 +283,15 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     };
     let mut env = ReachEnv::new(cfg, args.seed).context("building the environment")?;
     let mut rng = policy_rng(args.seed, POLICY_STREAM);
+    if matches!(args.policy, Policy::Prm) {
+        // Every setting is checked before the output file is touched.
+        PrmConfig {
+            samples: usize::try_from(args.prm_samples)?,
+            k: args.prm_k,
+            ..PrmConfig::default()
+        }
+        .validate()?;
+    }
     let mut log = McapRolloutWriter::create(&args.out)?;
     let meta: BTreeMap<String, String> = [
         ("task", args.task.to_string()),
