@@ -286,5 +286,9 @@ def test_record_mcap_of_listed_draws_shows_their_goals(tmp_path: Path) -> None:
     env = silp.Env(task=2)
     want = [env.reset(silp.split_seed(12345, k))[12:15] for k in (4, 0)]
     np.testing.assert_allclose(goals, want, atol=1e-12)
+    with out.open("rb") as f:
+        meta = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    assert meta["silp.rollout"]["collision_handling"] == "store" and meta["silp.rollout"]["task"] == "task2"
+    assert meta["silp.rollout"]["draws"] == "[4, 0]"
     with pytest.raises(silp.InvalidInputError, match="episodes is 3 but draws lists 2"):
         silp.record_mcap(str(tmp_path / "bad.mcap"), lambda o: np.zeros(3), task=2, episodes=3, draws=[4, 0])

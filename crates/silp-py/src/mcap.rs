@@ -82,6 +82,27 @@ pub fn record_mcap<'py>(
         collision_handling,
     )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
+    let meta: std::collections::BTreeMap<String, String> = [
+        ("task", cfg.task.to_string()),
+        ("episodes", episodes.to_string()),
+        ("seed", seed.to_string()),
+        ("draws", format!("{draws:?}")),
+        ("policy", "python callable".to_string()),
+        ("max_steps", cfg.max_steps.to_string()),
+        ("success_radius", cfg.reward.success_radius.to_string()),
+        ("scenario", scenario.to_string()),
+        ("safety_filter", safety_filter.to_string()),
+        ("workspace_exit", cfg.workspace_exit.name().to_string()),
+        (
+            "collision_handling",
+            cfg.collision_handling.name().to_string(),
+        ),
+        ("silp_version", env!("CARGO_PKG_VERSION").to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    log.write_metadata("silp.rollout", &meta).map_err(env_err)?;
     for (i, &k) in draws.iter().enumerate() {
         let s = split_seed(seed, k);
         let mut env = ReachEnv::new(cfg.clone(), s).map_err(env_err)?;
