@@ -9,7 +9,7 @@ a random collision-free recovery action on collision), so it does at least the w
 of the anchors' step.
 
 Usage:
-    python benches/bench_env.py [--walk PATH] [--modes vecenv,gym,env] [--reps 5]
+    python benches/bench_env.py [--walk PATH] [--modes vecenv,task2,gym,env] [--reps 5] [--batch 256] [--steps N]
 
 Prints one JSON line per mode: {"kind": "rate", "sim": "silp", "mode": ..., "median": ...}.
 """
@@ -124,22 +124,24 @@ def bench_single(actions: np.ndarray, reps: int, gym_api: bool) -> dict:
     return {"mode": "gym_step_dict" if gym_api else "env_step", "steps": len(rows), "reps": rates, "cpu_reps": cpu}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--walk", default=os.environ.get("SILP_WALK", os.path.expanduser("~/anchors/walk_deltas.f64")))
     p.add_argument("--modes", default="vecenv,task2,gym,env")
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--batch", type=int, default=256)
-    args = p.parse_args()
+    p.add_argument("--steps", type=int, default=None,
+                   help="steps per rep (default: 200000 for vecenv, 400 calls x batch for task2, 50000 for gym and env)")
+    args = p.parse_args(argv)
     for mode in args.modes.split(","):
         if mode == "vecenv":
-            r = bench_vecenv(load_walk(args.walk, 200_000), args.batch, args.reps)
+            r = bench_vecenv(load_walk(args.walk, args.steps or 200_000), args.batch, args.reps)
         elif mode == "task2":
-            r = bench_task2_random(args.batch, args.reps)
+            r = bench_task2_random(args.batch, args.reps, (args.steps or 400 * args.batch) // args.batch)
         elif mode == "gym":
-            r = bench_single(load_walk(args.walk, 50_000), args.reps, gym_api=True)
+            r = bench_single(load_walk(args.walk, args.steps or 50_000), args.reps, gym_api=True)
         elif mode == "env":
-            r = bench_single(load_walk(args.walk, 50_000), args.reps, gym_api=False)
+            r = bench_single(load_walk(args.walk, args.steps or 50_000), args.reps, gym_api=False)
         else:
             raise SystemExit(f"unknown mode {mode!r}; valid: vecenv, task2, gym, env")
         med = float(np.median(r["reps"]))

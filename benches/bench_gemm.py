@@ -36,11 +36,11 @@ def median_time(f, n: int, reps: int) -> float:
     return sorted(ts)[len(ts) // 2]
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--n", type=int, default=300)
     p.add_argument("--reps", type=int, default=7)
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     backends = {"torch": Gemm("torch"), "openblas": Gemm("openblas", threads=1)}
     for m, k, n in SHAPES:

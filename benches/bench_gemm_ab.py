@@ -29,13 +29,13 @@ from trainer.replay import Batch  # noqa: E402
 NETS = {"sac-256": ("sac", (256, 256)), "sac-paper": ("sac", (512, 256, 64)), "ddpg-paper": ("ddpg", (512, 256, 64))}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--only", default="sac-paper,sac-256", help=f"comma list of {', '.join(NETS)}")
     p.add_argument("--method", default="silp", choices=["baseline", "silp"])
     p.add_argument("--block", type=int, default=60, help="updates per block")
     p.add_argument("--pairs", type=int, default=15, help="blocks per backend")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     for key in a.only.split(","):
         if key not in NETS:

@@ -2,7 +2,8 @@
 episodes of random-policy Task 2 rollouts (T = 100, so ~100 states each), and the PRM
 baseline per query at several sample counts.
 
-Usage: python benches/bench_planner.py [--episodes 64] [--reps 20]
+Usage: python benches/bench_planner.py [--episodes 64] [--reps 20] [--prm-episodes 50] [--prm-samples 100,500,2000]
+Prints one JSON line for the demo planner, then one per PRM sample count.
 """
 
 from __future__ import annotations
@@ -36,11 +37,13 @@ def rollouts(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return flat, offsets, reached
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--episodes", type=int, default=64)
     p.add_argument("--reps", type=int, default=20)
-    args = p.parse_args()
+    p.add_argument("--prm-episodes", type=int, default=50, help="Task 2 episodes the PRM baseline plans")
+    p.add_argument("--prm-samples", default="100,500,2000", help="comma list of PRM sample counts")
+    args = p.parse_args(argv)
     flat, offsets, reached = rollouts(args.episodes, 0)
     times = []
     for _ in range(args.reps):
@@ -54,10 +57,10 @@ def main() -> None:
     }))
     env = silp.Env(task=2, seed=2021)
     eps = []
-    for _ in range(50):
+    for _ in range(args.prm_episodes):
         env.reset()
         eps.append(env.episode)
-    for samples in (100, 500, 2000):
+    for samples in (int(n) for n in args.prm_samples.split(",")):
         tot, found = [], 0
         for k, ep in enumerate(eps):
             r = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=samples, seed=k)

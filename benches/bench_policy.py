@@ -31,11 +31,11 @@ def rate(fn, states: np.ndarray, n: int) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=20000)
     ap.add_argument("--reps", type=int, default=5)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     torch.set_num_threads(1)
     states = silp.VecEnv(2, num_envs=256, seed=1).reset(1).copy()
     for hidden in [(512, 256, 64), (256, 256)]:

@@ -62,13 +62,13 @@ def block_ms(update: Callable[[int], object], start: int, n: int) -> float:
     return (time.perf_counter() - t0) * 1e3 / n
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--runs", default="1,2,5,10", help="comma list of population sizes R")
     p.add_argument("--block", type=int, default=5, help="updates per timed block")
     p.add_argument("--rounds", type=int, default=5, help="blocks per contender (one per round)")
     p.add_argument("--warmup", type=int, default=3, help="untimed updates per contender first")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     sizes = [int(r) for r in a.runs.split(",")]
     rng = np.random.default_rng(0)

@@ -16,13 +16,13 @@ import time
 from trainer.evaluate import reachable_draws
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--tasks", default="1,2,3")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--reps", type=int, default=3)
-    a = p.parse_args()
+    a = p.parse_args(argv)
     for task in (int(t) for t in a.tasks.split(",")):
         times = []
         for _ in range(a.reps):

@@ -69,13 +69,13 @@ def stepper(hidden: tuple[int, ...], method: str, free: bool):
     return step
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--only", default="sac-256,sac-paper", help=f"networks, of {', '.join(NETWORKS)}")
     p.add_argument("--methods", default="baseline,silp")
     p.add_argument("--block", type=int, default=40, help="updates per timed block")
     p.add_argument("--pairs", type=int, default=8, help="alternating (real, free) block pairs")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     for net in a.only.split(","):
         if net not in NETWORKS:

@@ -6,7 +6,7 @@ Compare with Stable-Baselines3 on the same machine and core:
     python shared/anchors/bench_sb3.py ddpg 1 --arch 400,300 --warm 1200 --window 2000
 
 Usage: python benches/bench_updates.py [--n 600] [--reps 3] [--precisions fp32,bf16] [--only sac-256] [--compile]
-       [--impls auto,autograd] [--gemms torch,openblas]
+       [--impls auto,autograd] [--gemms torch,openblas] [--warmup 50]
 Prints one JSON line per (algo, hidden, method, matmul precision, update_impl). ``--compile``
 runs every network through ``torch.compile`` (inductor; forward and backward graphs) first.
 ``--impls``: TrainConfig.update_impl values (auto: the manual SAC update, trainer/manual_sac.py,
@@ -51,7 +51,10 @@ def update_step(agent: Agent, rng: np.random.Generator) -> Callable[[], None]:
     return step
 
 
-def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, precision: str, compile: bool = False, impl: str = "auto", gemm: str = "auto") -> dict:
+def run(
+    algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, precision: str, compile: bool = False, impl: str = "auto",
+    gemm: str = "auto", warmup: int = 50,
+) -> dict:
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
@@ -61,7 +64,7 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, prec
         for net in [agent.actor, *agent.critics, *agent.critics_target, *([agent.actor_target] if agent.actor_target else [])]:
             net.compile(dynamic=False)
     step = update_step(agent, rng)
-    for _ in range(50):
+    for _ in range(warmup):
         step()
     rates, cpu = [], []
     for _ in range(reps):
@@ -77,7 +80,7 @@ def run(algo: str, hidden: tuple[int, ...], method: str, n: int, reps: int, prec
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--n", type=int, default=600)
     p.add_argument("--reps", type=int, default=3)
@@ -86,7 +89,8 @@ def main() -> None:
     p.add_argument("--impls", default="auto", help="comma list of TrainConfig.update_impl values: auto, manual, autograd")
     p.add_argument("--gemms", default="auto", help="comma list of TrainConfig.gemm values: auto, torch, openblas (manual updates only)")
     p.add_argument("--only", default="", help="comma list of algo-net keys, e.g. sac-256,sac-paper (default: all)")
-    a = p.parse_args()
+    p.add_argument("--warmup", type=int, default=50, help="untimed updates first")
+    a = p.parse_args(argv)
     nets = {"sac-256": ("sac", (256, 256)), "ddpg-400": ("ddpg", (400, 300)), "sac-paper": ("sac", (512, 256, 64)), "ddpg-paper": ("ddpg", (512, 256, 64))}
     keys = a.only.split(",") if a.only else list(nets)
     for key in keys:
@@ -98,7 +102,7 @@ def main() -> None:
             for precision in a.precisions.split(","):
                 for impl in a.impls.split(","):
                     for gemm in a.gemms.split(",") if impl != "autograd" else ["auto"]:
-                        print(json.dumps(run(algo, hidden, method, a.n, a.reps, precision, a.compile, impl, gemm)), flush=True)
+                        print(json.dumps(run(algo, hidden, method, a.n, a.reps, precision, a.compile, impl, gemm, a.warmup)), flush=True)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 ``Agent.update`` (batch 256, one thread), SB3's network by default.
 
 Usage: python benches/profile_update.py [--hidden 256 256] [--precision fp32] [--method baseline] [--impl auto]
-       [--gemm torch]
+       [--gemm torch] [--n 100] [--warmup 50]
 Prints the top ops by self CPU time, then one JSON line: the share of the matrix products
 (aten::mm, aten::addmm) in the profiled time, their floating-point operations per update
 (the profiler's count) and the op calls per update. The GEMMs are the work a faster update
@@ -29,15 +29,16 @@ from trainer.config import TrainConfig  # noqa: E402
 from trainer.replay import Batch  # noqa: E402
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--hidden", type=int, nargs="+", default=[256, 256])
     p.add_argument("--precision", default="fp32")
     p.add_argument("--method", default="baseline", choices=["baseline", "silp"])
-    p.add_argument("--n", type=int, default=100)
+    p.add_argument("--n", type=int, default=100, help="profiled updates")
+    p.add_argument("--warmup", type=int, default=50, help="unprofiled updates first")
     p.add_argument("--impl", default="auto", choices=["auto", "manual", "autograd"], help="TrainConfig.update_impl")
     p.add_argument("--gemm", default=None, choices=["auto", "torch", "openblas"], help="TrainConfig.gemm (default: the config's)")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
@@ -52,7 +53,7 @@ def main() -> None:
         b = buf.sample(rng, cfg.batch_size - n_demo)
         return Batch.cat(b, demos.sample(rng, n_demo)) if n_demo else b
 
-    for _ in range(50):
+    for _ in range(a.warmup):
         agent.update(batch(), n_demo)
     batches = [batch() for _ in range(a.n)]
     with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:

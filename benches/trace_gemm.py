@@ -2,7 +2,7 @@
 every ``Gemm.mm`` / ``Gemm.linear`` call of ``Agent.update`` timed in place (the operands'
 cache state is the update's own), grouped by call, shape and operand layout.
 
-Usage: python benches/trace_gemm.py [--hidden 512 256 64] [--method baseline] [--n 100]
+Usage: python benches/trace_gemm.py [--hidden 512 256 64] [--method baseline] [--n 100] [--warmup 30]
 Prints one line per (call, m x k x n, layout) with its calls and milliseconds per update
 on torch's BLAS and on numpy's OpenBLAS (trainer/gemm.py), largest first, then one JSON
 line with the totals. ``rows-split``: the products of the actor loss's per-critic row
@@ -34,7 +34,7 @@ def layout(t: torch.Tensor) -> str:
     return "C" if t.is_contiguous() else "T" if t.dim() == 2 and t.stride(0) == 1 else "X"
 
 
-def trace(hidden: tuple[int, ...], method: str, backend: str, n: int) -> tuple[dict[str, float], dict[str, float], float]:
+def trace(hidden: tuple[int, ...], method: str, backend: str, n: int, warmup: int = 30) -> tuple[dict[str, float], dict[str, float], float]:
     """(ms per update, calls per update) per product key, and ms per whole update."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
@@ -64,7 +64,7 @@ def trace(hidden: tuple[int, ...], method: str, backend: str, n: int) -> tuple[d
 
     g.mm, g.linear = timed_mm, timed_linear  # type: ignore[method-assign]
     step = update_step(agent, rng)
-    for _ in range(30):
+    for _ in range(warmup):
         step()
     spent.clear()
     calls.clear()
@@ -75,15 +75,16 @@ def trace(hidden: tuple[int, ...], method: str, backend: str, n: int) -> tuple[d
     return {k: 1e3 * v / n for k, v in spent.items()}, {k: v / n for k, v in calls.items()}, 1e3 * total
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--hidden", type=int, nargs="+", default=[512, 256, 64])
     p.add_argument("--method", default="baseline", choices=["baseline", "silp"])
-    p.add_argument("--n", type=int, default=100)
-    args = p.parse_args()
+    p.add_argument("--n", type=int, default=100, help="traced updates")
+    p.add_argument("--warmup", type=int, default=30, help="untraced updates first")
+    args = p.parse_args(argv)
     torch.set_num_threads(1)
     hidden = tuple(args.hidden)
-    res = {b: trace(hidden, args.method, b, args.n) for b in ("torch", "openblas")}
+    res = {b: trace(hidden, args.method, b, args.n, args.warmup) for b in ("torch", "openblas")}
     def fold(k: str, per_update: float) -> str:
         """Products seen less than once per update have a side that varies (each critic's rows
         of the actor loss): one ``rows-split`` line per call and layout."""

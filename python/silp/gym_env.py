@@ -25,6 +25,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from silp import _silp
+from silp import obs
 from silp.render import render_rgb
 
 __all__ = ["SilpReachEnv", "SilpVectorEnv", "compute_reward", "register_envs"]
@@ -74,7 +75,7 @@ def _spaces(robot: _silp.Robot) -> spaces.Dict:
 
 
 def _split(state: np.ndarray) -> dict[str, np.ndarray]:
-    return {"observation": state[..., :12], "achieved_goal": state[..., 3:6], "desired_goal": state[..., 12:15]}
+    return {"observation": state[..., obs.OBSERVATION], "achieved_goal": state[..., obs.EE], "desired_goal": state[..., obs.GOAL]}
 
 
 class SilpReachEnv(gym.Env):

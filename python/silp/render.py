@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from silp import _silp
+from silp import _silp, obs
 
 WIDTH, HEIGHT = 320, 240
 """Frame size in pixels (width, height)."""
@@ -95,8 +95,8 @@ def render_rgb(robot: _silp.Robot, state: np.ndarray, success_radius: float = _s
     img = np.empty((HEIGHT, WIDTH, 3), np.uint8)
     img[:] = BACKGROUND
     img[:, PANEL - 1] = WORKSPACE_COLOR
-    (wx, wy, wz), ob, goal = WORKSPACE, s[6:12], s[12:15]
-    frames = robot.fk(robot.full_joints(s[:3]))[:, :3, 3]
+    (wx, wy, wz), ob, goal = WORKSPACE, s[obs.OBSTACLE], s[obs.GOAL]
+    frames = robot.fk(robot.full_joints(s[obs.JOINTS]))[:, :3, 3]
     r_goal = max(success_radius * SCALE, 1.5)
     views = ((0, (0, 1), (wx, wy), ((ob[0], ob[1]), (ob[2], ob[3]))), (1, (0, 2), (wx, wz), ((ob[0], ob[1]), (ob[4], ob[5]))))
     for panel, (i, j), (wu, wv), (ou, ov) in views:
@@ -107,5 +107,6 @@ def render_rgb(robot: _silp.Robot, state: np.ndarray, success_radius: float = _s
         _disc(img, panel, goal[i], goal[j], r_goal, GOAL_COLOR)
         for a, b in zip(frames[:-1], frames[1:]):
             _segment(img, panel, (a[i], a[j]), (b[i], b[j]), 2.5, ARM_COLOR)
-        _disc(img, panel, s[3 + i], s[3 + j], 3.0, TCP_COLOR)
+        ee = s[obs.EE]
+        _disc(img, panel, ee[i], ee[j], 3.0, TCP_COLOR)
     return img

@@ -1,5 +1,5 @@
 """Command-line entry points: ``silp-train`` (one run, or the subcommands ``sweep``,
-``report`` and ``planning-time``) and ``silp-eval``."""
+``report``, ``planning-time``, ``dynamic`` and ``diagnose``) and ``silp-eval``."""
 
 from __future__ import annotations
 
@@ -20,12 +20,13 @@ SUBCOMMANDS = {
     "report": "trainer.report",
     "planning-time": "trainer.planning_time",
     "dynamic": "trainer.dynamic",
+    "diagnose": "trainer.diagnose",
 }
 """``silp-train NAME ...`` runs ``main(argv)`` of these modules; anything else is one training run."""
 
 
 def train_main(argv: list[str] | None = None) -> int:
-    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``, or ``silp-train sweep|report|planning-time|dynamic ...``."""
+    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``, or ``silp-train sweep|report|planning-time|dynamic|diagnose ...``."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS:
         return importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:])
@@ -39,7 +40,7 @@ def train_main(argv: list[str] | None = None) -> int:
         TrainConfig, args=argv, default=default,
         description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task. "
         "--preset paper (the paper's method as written) or --preset best (ours) sets the starting values. "
-        "Subcommands: silp-train sweep|report|planning-time|dynamic --help.",
+        "Subcommands: silp-train sweep|report|planning-time|dynamic|diagnose --help.",
     )
     from trainer.checkpoint import CheckpointError
     from trainer.train import NanLossError, Trainer

@@ -316,7 +316,7 @@ class TrainConfig:
     """Also write every policy an evaluation runs (the actor and each :attr:`actor_ema`
     average) to ``snapshots/e<epoch>_<policy>.safetensors`` in the run folder, in the
     exported layout (``silp-eval --policy`` reads them): for studying model selection
-    after the run (benches/selection_study.py). ~0.6 MB a policy."""
+    after the run (silp-train diagnose selection-study). ~0.6 MB a policy."""
     validation_seed: int = 54321
     """Seed of the validation set (must differ from :attr:`eval_seed`)."""
     test_episodes: int = 0
@@ -497,7 +497,10 @@ class TrainConfig:
         d["bc_policies"] = tuple(d.get("bc_policies", ()))
         d["actor_ema"] = tuple(d["actor_ema"])
         known = {f.name for f in dataclasses.fields(TrainConfig)}
-        return TrainConfig(**{k: v for k, v in d.items() if k in known})
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ConfigError(f"config has settings this trainer does not know: {', '.join(unknown)} (written by another version?)")
+        return TrainConfig(**d)
 
     def identity(self) -> dict:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""

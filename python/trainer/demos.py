@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 import silp
+from silp.obs import GOAL, JOINTS, OBSTACLE
 from trainer.checkpoint import actor_policy, load_actor
 from trainer.config import TrainConfig
 from trainer.rollout import Episodes, run_episodes
@@ -119,7 +120,7 @@ class PrmDemos:
             for j, t in enumerate(starts):
                 s0 = e.visited[t, i]
                 roadmap = silp.split_seed(seed + j, int(i)) if self.cfg.prm_demos_seed is None else self.cfg.prm_demos_seed
-                plan = silp.prm_plan(s0[:3], s0[6:12], s0[12:15], samples=self.cfg.prm_demos, seed=roadmap)
+                plan = silp.prm_plan(s0[JOINTS], s0[OBSTACLE], s0[GOAL], samples=self.cfg.prm_demos, seed=roadmap)
                 if plan["outcome"] != "found":
                     continue
                 self.paths_found += 1
@@ -141,7 +142,7 @@ class PrmDemos:
     def _step_path(self, s0: np.ndarray, actions: np.ndarray) -> list[np.ndarray] | None:
         """The path's rows stepped from ``s0``, up to the step into the goal; None if it
         collides, clips an action or ends outside the goal."""
-        obs = self.env.reset_to(s0[:3], s0[6:12], s0[12:15])
+        obs = self.env.reset_to(s0[JOINTS], s0[OBSTACLE], s0[GOAL])
         out: list[list] = [[], [], [], [], []]
         for a in np.asarray(actions, dtype=np.float64):
             o2, r, term, _trunc, collided, success, clipped = self.env.step(np.ascontiguousarray(a))

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from silp.obs import OBSTACLE, SCENE
+
 SCENARIOS = ("static", "obstacle-jump", "goal-jump", "jump", "obstacle-drift", "goal-drift")
 
 
@@ -53,7 +55,7 @@ def evaluate(policy, task: int, scenario: str, safety: bool, episodes: int, seed
 
 def change_step(e, i: int) -> int | None:
     """First step at which episode ``i``'s obstacle or goal differs from its start."""
-    scene = e.visited[: e.length[i] + 1, i, 6:15]
+    scene = e.visited[: e.length[i] + 1, i, SCENE]
     moved = np.flatnonzero(np.any(scene != scene[0], axis=1))
     return int(moved[0]) if len(moved) else None
 
@@ -87,7 +89,7 @@ def plot_trajectories(cells: dict, path: Path, per_panel: int = 3) -> None:
                 ax.plot(v[k:, 3], v[k:, 4], color=col, lw=1.6)
                 ax.plot(*v[0, 3:5], "o", color=col, ms=4)
                 for t, style in ((0, "--"), (k, "-")):
-                    o = v[t, 6:12]  # xmin, xmax, ymin, ymax, zmin, zmax
+                    o = v[t, OBSTACLE]  # xmin, xmax, ymin, ymax, zmin, zmax
                     ax.add_patch(Rectangle((o[0], o[2]), o[1] - o[0], o[3] - o[2], fill=False, ls=style, ec=col, lw=1.0))
                     ax.plot(v[t, 12], v[t, 13], "*" if t else "x", color=col, ms=9 if t else 6)
                 end = "reached" if e.success[i] else "missed"

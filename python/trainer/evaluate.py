@@ -7,6 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 import silp
+from silp.obs import GOAL, JOINTS, OBSTACLE
 from trainer.rollout import Policy, run_episodes
 
 REACH_LADDER = ((500, 0), (2000, 0), (2000, 1), (8000, 0), (8000, 1))
@@ -20,7 +21,7 @@ def reachable(obs: np.ndarray) -> bool:
     start configuration to its goal (silp.prm_plan: the three active joints within their
     limits, the end effector inside the workspace, edges checked every 0.02 rad)."""
     return any(
-        silp.prm_plan(obs[:3], obs[6:12], obs[12:15], samples=n, seed=s)["outcome"] == "found" for n, s in REACH_LADDER
+        silp.prm_plan(obs[JOINTS], obs[OBSTACLE], obs[GOAL], samples=n, seed=s)["outcome"] == "found" for n, s in REACH_LADDER
     )
 
 

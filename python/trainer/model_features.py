@@ -18,6 +18,7 @@ from __future__ import annotations
 import torch
 
 import silp
+from silp.obs import GOAL
 
 ACTION_SCALE = 0.125
 """Joint change per unit action (rad), as ``silp_kin::ACTION_SCALE``."""
@@ -50,7 +51,7 @@ class ModelFeatures(torch.nn.Module):
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         j = torch.maximum(torch.minimum(obs[..., :3] + ACTION_SCALE * act, self.upper), self.lower)
         ee = tcp(j)
-        return torch.cat([ee, ee - obs[..., 12:15]], -1)
+        return torch.cat([ee, ee - obs[..., GOAL]], -1)
 
 
 def predicted_reward(features: torch.Tensor, success_radius: float) -> tuple[torch.Tensor, torch.Tensor]:

@@ -7,6 +7,8 @@ import math
 import torch
 from torch import nn
 
+from silp.obs import EE, GOAL
+
 from trainer.model_features import FEATURES, ModelFeatures, predicted_reward
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
@@ -53,7 +55,7 @@ class GoalDelta(nn.Module):
     has to learn equal and opposite weights on ee and g to locate the goal to a centimetre."""
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.cat([obs, GOAL_DELTA_SCALE * (obs[..., 12:15] - obs[..., 3:6])], -1)
+        return torch.cat([obs, GOAL_DELTA_SCALE * (obs[..., GOAL] - obs[..., EE])], -1)
 
 
 def fold_goal_delta(first: nn.Linear) -> nn.Linear:
@@ -62,8 +64,8 @@ def fold_goal_delta(first: nn.Linear) -> nn.Linear:
         w = first.weight.double()
         extra = GOAL_DELTA_SCALE * w[:, 15:18]
         w15 = w[:, :15].clone()
-        w15[:, 12:15] += extra
-        w15[:, 3:6] -= extra
+        w15[:, GOAL] += extra
+        w15[:, EE] -= extra
         # skip_init: no draw from torch's global generator (an export mid-run must not move it)
         out = torch.nn.utils.skip_init(nn.Linear, 15, first.out_features, device=first.weight.device)
         out.weight.copy_(w15.float())

@@ -19,9 +19,9 @@ from typing import NamedTuple
 import numpy as np
 
 import silp
+from silp.obs import EE, GOAL
 
 OBS, ACT = 15, 3
-EE, GOAL = slice(3, 6), slice(12, 15)
 
 
 class Batch(NamedTuple):

@@ -5,9 +5,10 @@ it is free). Option ``stay_fraction`` (ours, not the paper's).
 Why: the policies of our SAC-SILP Task 2 runs fail by stalling: the deterministic action is
 exactly 0 at a fixed point 6 cm to 55 cm from the goal. There the critic rates standing
 still far above its true worth: -3.8 against -18.9 at a stall 43 cm out, +0.62 against -2.6 at
-one 6 cm out (benches/final_state_probe.py, REPRODUCTION.md). Standing still forever is worth
-``-d / (1 - gamma)``; the behaviour policy explores, so such transitions are rare in the
-replay data and the critic extrapolates from neighbours whose episodes went on to the goal.
+one 6 cm out (benches/final_state_probe.py, a probe since removed; git history; docs/DESIGN.md).
+Standing still forever is worth ``-d / (1 - gamma)``; the behaviour policy explores, so such
+transitions are rare in the replay data and the critic extrapolates from neighbours whose
+episodes went on to the goal.
 These rows give the TD targets ``r(s) + gamma Q(s, pi(s))`` at ``a = 0`` directly.
 """
 
@@ -15,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from trainer.replay import EE, GOAL
+from silp.obs import EE, GOAL
 
 
 def stay_rows(obs: np.ndarray, fraction: float, rng: np.random.Generator, success_radius: float) -> tuple[np.ndarray, ...]:

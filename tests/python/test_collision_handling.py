@@ -121,8 +121,11 @@ def test_runs_written_before_the_settings_load_with_the_first_reading():
     """A config.json without the keys was written by a run with the wide obstacle and the
     in-step recovery, and loads so."""
     old = TrainConfig().to_json().replace('"collision_handling": "store",', "").replace('"obstacle_region": "authors",', "")
+    old = old.replace('"random_actions": "valid",', "")
     cfg = TrainConfig.from_json(old)
-    assert (cfg.collision_handling, cfg.obstacle_region) == ("in-step", "wide")
+    assert (cfg.collision_handling, cfg.obstacle_region, cfg.random_actions) == ("in-step", "wide", "uniform")
+    with pytest.raises(ConfigError, match="does not know: obstacle_shape"):
+        TrainConfig.from_json(TrainConfig().to_json().replace('"algo"', '"obstacle_shape": 1, "algo"'))
 
 
 @pytest.mark.parametrize("exit_mode", ["collision", "stay"])

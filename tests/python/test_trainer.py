@@ -60,7 +60,8 @@ def test_methods_train_end_to_end(tmp_path, algo, method):
     cfg = json.loads((run / "config.json").read_text())
     assert cfg["method"] == method and cfg["lambda2"] == 0.03125
     eval_set = json.loads((run / "eval_set.json").read_text())
-    assert eval_set["reachable_only"] and len(eval_set["draws"]) == 8 and eval_set["skipped_unreachable"] == [3]
+    # The authors' obstacle region leaves every one of the first draws reachable (the wide one skips draw 3).
+    assert eval_set["reachable_only"] and eval_set["draws"] == list(range(8)) and eval_set["skipped_unreachable"] == []
     (env,) = json.loads((run / "environment.json").read_text())
     assert env["epoch"] == 0 and env["torch"] == torch.__version__ and env["numpy"] == np.__version__
     if method == "silp":
@@ -725,7 +726,7 @@ def test_select_by_clean_success_ranks_reaches_without_a_collision(tmp_path):
 def test_clean_success_is_a_reach_without_a_collision():
     """The evaluation's ``clean_success_rate`` counts the episodes that reach the goal with
     no collision on the way, as an independent loop over ``silp.Env`` counts them, for the
-    obstacle-blind resolved-rate controller (benches/greedy_reach.py), which often reaches
+    obstacle-blind resolved-rate controller (silp-train diagnose greedy-reach), which often reaches
     after a collision."""
     from trainer.evaluate import Evaluator
 

@@ -1,6 +1,7 @@
-"""What the critics of a run think at its far stalls: for every ``far_stall`` line of
-``benches/failure_modes.py``'s output, replay the episode with the run's checkpointed actor
-(deterministic) to its final state s, then compare
+"""``silp-train diagnose far-stall-q``: what the critics of a run think at its far stalls.
+
+For every ``far_stall`` line of ``silp-train diagnose failure-modes``'s output, replay the
+episode with the run's checkpointed actor (deterministic) to its final state s, then compare
 
 - ``q_pi``: the twin-critic minimum at the policy's own action there (|a| ~ 0: it stays),
   against ``g_stay`` = -|ee - g| / (1 - gamma), the true return of staying forever;
@@ -12,7 +13,7 @@ A critic that ranks ``q_pi`` above ``q_prm`` although ``g_prm`` > ``g_stay`` pre
 still to a path it could be shown; one that ranks them right while the actor still stays
 is an actor that does not follow its critic.
 
-Usage: python benches/far_stall_q_probe.py RUN_DIR FAILURES.jsonl [--samples 500] [--task 2]
+Usage: silp-train diagnose far-stall-q RUN_DIR FAILURES.jsonl [--samples 500] [--task 2]
 Prints one JSON line per far stall.
 """
 
@@ -20,28 +21,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import torch
 
 import silp
 from trainer.checkpoint import load_agent
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from failure_modes import replay_to_final  # noqa: E402
+from trainer.diagnostics.failure_modes import replay_to_final
 
 
-def main() -> None:
-    p = argparse.ArgumentParser()
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="silp-train diagnose far-stall-q", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir")
     p.add_argument("failures")
     p.add_argument("--samples", type=int, default=500)
     p.add_argument("--task", type=int, default=2)
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--success-radius", type=float, default=0.05)
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     cfg, agent = load_agent(a.run_dir)
     env = silp.Env(task=a.task, max_steps=cfg.max_steps, success_radius=a.success_radius)
@@ -52,8 +49,9 @@ def main() -> None:
         with torch.no_grad():
             return float(agent.q_min(agent.critics, o, torch.as_tensor(act[None], dtype=torch.float32))[0])
 
-    for line in open(a.failures):
-        d = json.loads(line)
+    with open(a.failures) as f:
+        failures = [json.loads(line) for line in f if line.strip()]
+    for d in failures:
         if d.get("kind") != "far_stall":
             continue
         s = replay_to_final(agent, env, silp.split_seed(a.seed, d["draw"])).copy()
@@ -74,7 +72,4 @@ def main() -> None:
         else:
             out["prm"] = plan["outcome"]
         print(json.dumps(out), flush=True)
-
-
-if __name__ == "__main__":
-    main()
+    return 0

@@ -1,19 +1,21 @@
-"""Model selection after the fact: plays every policy a run kept with ``--snapshots`` on its
-validation set and on its test set, per episode, and reports which test success each
-selection rule would have given: the trainer's (best validation success over the first
-``--val-small`` validation episodes, the later on ties, as with ``--validation-episodes
-100``), the same over all validation episodes, the best clean success (reached without a
-collision, ``--select-by clean_success``) over all of them, the final actor and averages,
-and the best test score of any snapshot (an upper bound, not a rule: it looks at the test
-set). Each pick's test success, clean success and collision rate are reported.
+"""``silp-train diagnose selection-study``: model selection after the fact.
 
-Usage: python benches/selection_study.py RUN_DIR [RUN_DIR ...] --out DIR
+Plays every policy a run kept with ``--snapshots`` on its validation set and on its test
+set, per episode, and reports which test success each selection rule would have given: the
+trainer's (best validation success over the first ``--val-small`` validation episodes, the
+later on ties, as with ``--validation-episodes 100``), the same over all validation
+episodes, the best clean success (reached without a collision, ``--select-by
+clean_success``) over all of them, the final actor and averages, and the best test score of
+any snapshot (an upper bound, not a rule: it looks at the test set). Each pick's test
+success, clean success and collision rate are reported.
+
+Usage: silp-train diagnose selection-study RUN_DIR [RUN_DIR ...] --out DIR
        [--val-episodes 1000] [--val-small 100] [--test-episodes 1000]
 Each run's per-episode results are cached in DIR/<run>.npz (a rerun only plays new
-snapshots); DIR/selection.md gets the table and each policy's dip (its largest fall below its
-running best from epoch 100 on, in success and in clean success), DIR/test_curves.png the test success (top) and
-clean success (bottom) of every snapshot over the epochs (the test set only describes here;
-no rule reads it).
+snapshots); DIR/selection.md gets the table and each policy's dip (its largest fall below
+its running best from epoch 100 on, in success and in clean success), DIR/test_curves.png
+the test success (top) and clean success (bottom) of every snapshot over the epochs (the
+test set only describes here; no rule reads it).
 """
 
 from __future__ import annotations
@@ -161,16 +163,17 @@ def write_report(results: dict[str, dict], out: Path) -> None:
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "test_curves.png", dpi=110)
+    plt.close(fig)
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="silp-train diagnose selection-study", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--val-episodes", type=int, default=1000)
     p.add_argument("--val-small", type=int, default=100)
     p.add_argument("--test-episodes", type=int, default=1000)
-    a = p.parse_args()
+    a = p.parse_args(argv)
     if not 0 < a.val_small <= a.val_episodes:
         raise SystemExit("--val-small must be in 1..--val-episodes")
     torch.set_num_threads(1)
@@ -180,7 +183,4 @@ def main() -> None:
         results[f"{run.parent.name}/{run.name}"] = study_run(run, a.out, a)
     (a.out / "selection.json").write_text(json.dumps(results, indent=1))
     write_report(results, a.out)
-
-
-if __name__ == "__main__":
-    main()
+    return 0

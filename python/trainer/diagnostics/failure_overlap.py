@@ -1,13 +1,15 @@
-"""Are the test episodes a configuration fails the same in every run? The final actor and
-each actor average of every run's last checkpoint play one shared episode set (by default
-the trainer's 1000-episode test set, ``--test-episodes 1000``, seed 2021), and for each
-policy kind the script counts, per episode, how many of the runs fail it.
+"""``silp-train diagnose failure-overlap``: are the test episodes a configuration fails the
+same in every run?
+
+The final actor and each actor average of every run's last checkpoint play one shared
+episode set (by default the trainer's 1000-episode test set, ``--test-episodes 1000``, seed
+2021), and for each policy kind it counts, per episode, how many of the runs fail it.
 
 If the failures were the same episodes in every run (goals no policy of this kind learns
 to reach within T steps), the success rate would be capped there; if they differ from run
 to run, the gap is in the training, not in the episodes.
 
-Usage: python benches/failure_overlap.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--seed 2021]
+Usage: silp-train diagnose failure-overlap RUN_DIR [RUN_DIR ...] [--episodes 1000] [--seed 2021]
        [--out DIR]
 Prints one JSON line per run and policy (its failed draws), then one per policy kind: the
 number of episodes failed by exactly k of the runs for k = 1..R, the draws every run fails,
@@ -19,18 +21,15 @@ that fail them, one bar group per policy kind) there.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from clean_success import episode_set, episode_set_key, final_policies, run_set_parser  # noqa: E402
-
-from trainer import checkpoint as ckpt_io  # noqa: E402
-from trainer.evaluate import Evaluator  # noqa: E402
-from trainer.rollout import run_episodes  # noqa: E402
+from trainer import checkpoint as ckpt_io
+from trainer.diagnostics.run_set import episode_set, episode_set_key, final_policies, run_set_parser
+from trainer.evaluate import Evaluator
+from trainer.rollout import run_episodes
 
 
 def overlap(fails: np.ndarray, draws: tuple[int, ...]) -> dict:
@@ -71,8 +70,8 @@ def plot(summary: dict[str, dict], path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    a = run_set_parser(__doc__).parse_args()
+def main(argv: list[str] | None = None) -> int:
+    a = run_set_parser("failure-overlap", __doc__).parse_args(argv)
     torch.set_num_threads(1)
     ev: Evaluator | None = None
     key = None
@@ -98,7 +97,4 @@ def main() -> None:
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "overlap.json").write_text(json.dumps({"runs": [str(r) for r in a.runs], "seed": a.seed, "summary": summary}, indent=1))
         plot(summary, a.out / "overlap.png")
-
-
-if __name__ == "__main__":
-    main()
+    return 0

@@ -1,11 +1,12 @@
-"""How an exported actor fails on its evaluation set: for every failed episode, the steps
-run, the collisions, the final and closest TCP-goal distance and the largest action
-component at the end (0 means the policy sits at a fixed point: a stall), and whether one
-collision-free step (an action on a grid of --grid points per joint over [-1, 1]) from the
-final state lands in the goal ball: ``one_step_to_goal`` true means the goal was one action
-away and the policy did not take it.
+"""``silp-train diagnose failure-modes``: how an exported actor fails on its evaluation set.
 
-Usage: python benches/failure_modes.py ACTOR.safetensors [--task 2] [--episodes 100] [--all-draws]
+For every failed episode: the steps run, the collisions, the final and closest TCP-goal
+distance and the largest action component at the end (0 means the policy sits at a fixed
+point: a stall), and whether one collision-free step (an action on a grid of --grid points
+per joint over [-1, 1]) from the final state lands in the goal ball: ``one_step_to_goal``
+true means the goal was one action away and the policy did not take it.
+
+Usage: silp-train diagnose failure-modes ACTOR.safetensors [--task 2] [--episodes 100] [--all-draws]
 Plays the reachable draws of seed 12345 (the trainer's default set) unless --all-draws.
 Prints one JSON line per failed episode, then one summary line.
 """
@@ -24,8 +25,8 @@ from trainer.evaluate import reachable_draws
 from trainer.model_features import ACTION_SCALE
 
 
-def main() -> None:
-    p = argparse.ArgumentParser()
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="silp-train diagnose failure-modes", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("actor")
     p.add_argument("--task", type=int, default=2)
     p.add_argument("--episodes", type=int, default=100)
@@ -33,7 +34,7 @@ def main() -> None:
     p.add_argument("--all-draws", action="store_true")
     p.add_argument("--grid", type=int, default=11, help="actions per joint of the one-step probe")
     p.add_argument("--near", type=float, default=0.10, help="a stall this close to the goal (m) counts as near")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     actor = load_actor(a.actor)
     draws = list(range(a.episodes)) if a.all_draws else list(reachable_draws(a.task, a.episodes, a.seed)[0])
@@ -65,6 +66,7 @@ def main() -> None:
                           "one_step_to_goal": reach}))
     print(json.dumps({"actor": a.actor, "episodes": len(draws), "failures": sum(kinds.values()), **kinds,
                       "one_step_to_goal": one_step}))
+    return 0
 
 
 def action_grid(n: int) -> np.ndarray:
@@ -90,7 +92,3 @@ def reaching_actions(env: silp.Env, obs: np.ndarray, grid: np.ndarray) -> np.nda
     lim = env.robot.active_limits
     joints = np.clip(obs[:3] + ACTION_SCALE * grid, lim[:, 0], lim[:, 1])
     return np.array([np.linalg.norm(env.robot.tcp(j) - obs[12:15]) < env.success_radius and not env.collides(j) for j in joints])
-
-
-if __name__ == "__main__":
-    main()

@@ -1,8 +1,10 @@
-"""Where the -10s come from: plays the reachable evaluation draws with uniform random
-actions or an exported actor and splits the collisions into workspace exits (the commanded
-TCP, f_s of the step, leaves the paper's workspace) and contacts (everything else).
+"""``silp-train diagnose collision-reasons``: where the -10s come from.
 
-Usage: python benches/collision_reasons.py [random | ACTOR.safetensors ...] [--task 2]
+Plays the reachable evaluation draws with uniform random actions or an exported actor and
+splits the collisions into workspace exits (the commanded TCP, f_s of the step, leaves the
+paper's workspace) and contacts (everything else).
+
+Usage: silp-train diagnose collision-reasons [random | ACTOR.safetensors ...] [--task 2]
        [--episodes 100] [--workspace-exit collision|stay]
 Prints one JSON line per policy.
 """
@@ -50,18 +52,15 @@ def tally(policy: str, task: int, episodes: int, seed: int, workspace_exit: str)
             "successes": successes, "collisions_workspace_exit": exits, "collisions_contact": contacts}
 
 
-def main() -> None:
-    p = argparse.ArgumentParser()
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="silp-train diagnose collision-reasons", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("policies", nargs="*", default=["random"])
     p.add_argument("--task", type=int, default=2)
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--workspace-exit", default="collision")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     torch.set_num_threads(1)
     for pol in a.policies:
         print(json.dumps(tally(pol, a.task, a.episodes, a.seed, a.workspace_exit)), flush=True)
-
-
-if __name__ == "__main__":
-    main()
+    return 0
