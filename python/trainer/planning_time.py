@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from silp import DEFAULT_SUCCESS_RADIUS
 from trainer.paper import PLANNING_TIME
 
 
@@ -107,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--samples", type=int, default=PLANNING_TIME["prm_samples"], help="PRM roadmap size (default: 100, the paper's)")
     ap.add_argument("--k", type=int, default=10, help="PRM neighbours per node")
     ap.add_argument("--max-steps", type=int, default=100, help="policy episode limit T")
-    ap.add_argument("--success-radius", type=float, default=silp.DEFAULT_SUCCESS_RADIUS)
+    ap.add_argument("--success-radius", type=float, default=DEFAULT_SUCCESS_RADIUS)
     ap.add_argument("--all-draws", action="store_true", help="the first EPISODES draws, reachable or not (default: reachable ones only)")
     ap.add_argument("--out", type=Path, default=None, help="JSON output (default: planning_time.json beside the actor)")
     a = ap.parse_args(argv)

@@ -19,6 +19,7 @@ torch = pytest.importorskip("torch", reason="the trainer tests need torch (scrip
 import silp  # noqa: E402
 from trainer.agent import bc_loss  # noqa: E402
 from trainer.config import ConfigError, TrainConfig  # noqa: E402
+from trainer.logs import PERF_COLUMNS  # noqa: E402
 from trainer.replay import ReplayBuffer  # noqa: E402
 from trainer.train import Trainer  # noqa: E402
 
@@ -216,7 +217,11 @@ def test_greedy_episodes_act_deterministically(tmp_path, algo):
     """With ``greedy_episodes = 3`` the last 3 of the epoch's 10 envs get the deterministic
     action evaluation uses and the other 7 explore; after a full epoch the buffer holds
     those greedy steps (replayed: the same actions from the same states)."""
-    cfg = TrainConfig(algo=algo, hidden=(16,), updates_per_epoch=1, out=tmp_path, progress=False, random_epochs=0, greedy_episodes=3)
+    # In-step collision handling: every stored row's action is the policy's (no random recovery rows).
+    cfg = TrainConfig(
+        algo=algo, hidden=(16,), updates_per_epoch=1, out=tmp_path, progress=False, random_epochs=0, greedy_episodes=3,
+        collision_handling="in-step",
+    )
     t = Trainer(cfg)
     obs = silp.VecEnv(task=2, num_envs=10, seed=4).reset()
     greedy = t.agent.act(obs, False, np.random.default_rng(0))
@@ -236,6 +241,7 @@ def test_greedy_episodes_act_deterministically(tmp_path, algo):
     with pytest.raises(ConfigError, match="greedy_episodes"):
         TrainConfig(greedy_episodes=11).validate()
     t0 = Trainer(TrainConfig(algo=algo, hidden=(16,), out=tmp_path / "r", progress=False, random_epochs=1, greedy_episodes=3))
+    t0.venv.reset(4)  # the random phase draws valid actions for the envs' own states
     assert np.abs(t0.behaviour_policy()(obs) - greedy).max() > 1e-3  # the random phase ignores it
 
 
@@ -581,7 +587,7 @@ def test_same_seed_runs_are_identical(tmp_path):
     ra, rb = metrics(tmp_path / "a" / "task2_sac_silp_s0"), metrics(tmp_path / "b" / "task2_sac_silp_s0")
     for x, y in zip(ra, rb):
         for k in x:
-            if k not in ("wall_s", "updates_per_s", "planner_s"):
+            if k not in PERF_COLUMNS:
                 assert x[k] == y[k], k
 
 
@@ -636,7 +642,7 @@ def test_actor_ema_runs_train_as_without_and_export_the_average(tmp_path):
     assert len(a) == len(b) == 2
     for x, y in zip(a, b):
         for k in x:
-            if k not in ("wall_s", "updates_per_s", "planner_s"):
+            if k not in PERF_COLUMNS:
                 assert x[k] == y[k], k
         for rate in ("0.5", "0.05"):
             for col in ("success_rate", "collision_rate", "episode_length"):
@@ -836,7 +842,7 @@ def test_killed_and_resumed_run_matches_unbroken(tmp_path):
     assert [e["epoch"] for e in starts] == [0, 2] and starts[0]["torch"] == starts[1]["torch"]
     for x, y in zip(a, b):
         for k in x:
-            if k not in ("wall_s", "updates_per_s", "planner_s"):
+            if k not in PERF_COLUMNS:
                 assert x[k] == y[k], (k, x[k], y[k])
 
 
