@@ -210,6 +210,28 @@ def _mean_std(x) -> tuple[float, float]:
     return float(a.mean()), float(a.std())
 
 
+def iqm(x) -> float:
+    """Interquartile mean: the mean of the middle values after dropping ``floor(n/4)`` from
+    each end (Agarwal et al., NeurIPS 2021, the ``rliable`` estimator; ``scipy.stats.trim_mean(x, 0.25)``)."""
+    a = np.sort(np.asarray(x, dtype=float))
+    k = int(0.25 * len(a))
+    return float(a[k : len(a) - k].mean())
+
+
+BOOTSTRAP_SAMPLES = 2000
+"""Resamples of the percentile bootstrap of :func:`iqm_ci` (seeded: the same runs give the same interval)."""
+
+
+def iqm_ci(x, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap confidence interval of :func:`iqm` over runs (resampled with
+    replacement, :data:`BOOTSTRAP_SAMPLES` times), as ``rliable`` reports for one task."""
+    a = np.asarray(x, dtype=float)
+    rng = np.random.default_rng(seed)
+    stats = [iqm(a[rng.integers(0, len(a), len(a))]) for _ in range(BOOTSTRAP_SAMPLES)]
+    lo, hi = np.quantile(stats, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
+
+
 def table1_rows(groups, threshold: float = REACH) -> list[dict]:
     """One dict per (method, task) of Table I, ours and the paper's; tasks are those with runs.
     ``reached`` counts the seeds whose evaluation got to ``threshold`` and ``steps_to_reach_mean``
@@ -229,6 +251,8 @@ def table1_rows(groups, threshold: float = REACH) -> list[dict]:
                 row["seeds"] = len(runs)
                 row["epochs"] = int(min(x["epoch"] for x in last))
                 row["success_mean"], row["success_std"] = _mean_std(success)
+                row["success_iqm"] = iqm(success)
+                row["success_ci_low"], row["success_ci_high"] = iqm_ci(success)
                 row["wall_s_mean"], row["wall_s_std"] = _mean_std([x["wall_s"] for x in last])
                 row["env_steps_mean"], row["env_steps_std"] = _mean_std([x["env_steps"] for x in last])
                 row["updates_mean"] = float(np.mean([x["updates"] for x in last]))
@@ -259,7 +283,7 @@ def _finals(seeds: list[int], success: list[float]) -> str:
     return " ".join(f"{seed}:{round(pct, 1):g}" for seed, pct in sorted(zip(seeds, success)))
 
 
-CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "wall_s_mean", "wall_s_std",
+CSV_COLUMNS = ["method", "task", "seeds", "epochs", "success_mean", "success_std", "success_iqm", "success_ci_low", "success_ci_high", "wall_s_mean", "wall_s_std",
                "env_steps_mean", "env_steps_std", "updates_mean", "reached", "steps_to_reach_mean", "paper_success", "paper_hours",
                "precisions", "finals"]
 
@@ -298,7 +322,7 @@ def table1_markdown(rows: list[dict], groups) -> str:
     tasks = sorted({r["task"] for r in rows})
     head = ["method"]
     for t in tasks:
-        head += [f"T{t} success, ours (%)", f"T{t} paper (%)", f"T{t} time, ours (min)", f"T{t} time, paper (h)", f"T{t} env steps"]
+        head += [f"T{t} success, ours (%)", f"T{t} IQM [95 % CI] (%)", f"T{t} paper (%)", f"T{t} time, ours (min)", f"T{t} time, paper (h)", f"T{t} env steps"]
     lines = ["| " + " | ".join(head) + " |", "|---" + "|---:" * (len(head) - 1) + "|"]
     dash = "—"
     for label in dict.fromkeys(r["method"] for r in rows):
@@ -307,9 +331,9 @@ def table1_markdown(rows: list[dict], groups) -> str:
             r = next(x for x in rows if x["method"] == label and x["task"] == t)
             if r["seeds"]:
                 ours = f"{r['success_mean']:.1f} ± {r['success_std']:.1f} (n={r['seeds']})"
-                cells += [ours]
+                cells += [ours, f"{r['success_iqm']:.1f} [{r['success_ci_low']:.1f}, {r['success_ci_high']:.1f}]"]
             else:
-                cells += [dash]
+                cells += [dash, dash]
             cells += [_paper(r["paper_success"])]
             cells += [f"{r['wall_s_mean'] / 60:.1f}" if r["seeds"] else dash]
             cells += [_paper(r["paper_hours"])]
@@ -317,7 +341,8 @@ def table1_markdown(rows: list[dict], groups) -> str:
         lines.append("| " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Ours: final evaluation success rate, mean ± std (population) over n seeds; time: training wall time of a run "
+        "Ours: final evaluation success rate, mean ± std (population) over n seeds, and its interquartile mean "
+        "with a 95 % percentile-bootstrap interval over the seeds (Agarwal et al. 2021); time: training wall time of a run "
         "(evaluation excluded), mean over seeds; env steps: accumulated environment steps of a run, mean over seeds "
         "(BC collects its demonstrations before training; they are not counted). "
         "Paper: Table I of Luo et al., ICRA 2021 (hours on Gazebo). " + _budget(groups) + ". " + _precision_note(groups),

@@ -223,10 +223,10 @@ def test_report_table1_from_known_metrics(tmp_path):
     rep = tmp_path / "rep"
     md = (rep / "table1.md").read_text()
     lines = {ln.split(" | ")[0].lstrip("| "): ln for ln in md.splitlines() if ln.startswith("| ")}
-    # columns per task: ours, paper, time ours (min), time paper (h), env steps
-    assert "| SAC-SILP | — | 98.6 | — | 7.38 | — | 60.0 ± 10.0 (n=2) | 97.6 | 2.0 | 8.43 | 2,000 |" in md
-    assert "| DDPG-HER | 25.0 ± 0.0 (n=1) | 88.6 | 0.5 | 13.0 | 500 | — | 79.4 | — | 14.95 | — |" in md
-    assert lines["BC"].startswith("| BC | — | 87.5 | — | — | — | 12.5 ± 0.0 (n=1) | 72.5 |")
+    # columns per task: ours, IQM [95 % CI], paper, time ours (min), time paper (h), env steps
+    assert "| SAC-SILP | — | — | 98.6 | — | 7.38 | — | 60.0 ± 10.0 (n=2) | 60.0 [50.0, 70.0] | 97.6 | 2.0 | 8.43 | 2,000 |" in md
+    assert "| DDPG-HER | 25.0 ± 0.0 (n=1) | 25.0 [25.0, 25.0] | 88.6 | 0.5 | 13.0 | 500 | — | — | 79.4 | — | 14.95 | — |" in md
+    assert lines["BC"].startswith("| BC | — | — | 87.5 | — | — | — | 12.5 ± 0.0 (n=1) | 12.5 [12.5, 12.5] | 72.5 |")
     assert "Hidden layers multiplied in fp32 in every run." in md
     assert list(lines)[1:8] == ["DDPG-baseline", "DDPG-HER", "DDPG-SILP", "SAC-baseline", "SAC-HER", "SAC-SILP", "BC"]
     assert "Budget per run: 40 epochs × 10 episodes, 64 updates/epoch, evaluation on the first 100 draws" in md
@@ -234,6 +234,7 @@ def test_report_table1_from_known_metrics(tmp_path):
         table = {(r["method"], int(r["task"])): r for r in csv.DictReader(f)}
     silp = table[("SAC-SILP", 2)]
     assert (int(silp["seeds"]), float(silp["success_mean"]), float(silp["success_std"])) == (2, 60.0, 10.0)
+    assert (float(silp["success_iqm"]), float(silp["success_ci_low"]), float(silp["success_ci_high"])) == (60.0, 50.0, 70.0)
     assert (float(silp["wall_s_mean"]), float(silp["env_steps_mean"]), float(silp["paper_success"])) == (120.0, 2000.0, 97.6)
     assert table[("SAC-baseline", 1)]["seeds"] == "0" and table[("SAC-baseline", 1)]["paper_success"] == "97.6"
     # --reach 0.6: only SILP seed 1 gets there, at its epoch-40 evaluation (3000 steps)
@@ -301,3 +302,15 @@ def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
     assert json.loads((tmp_path / "pt_all.json").read_text())["draws"] == list(range(8))
     md = (tmp_path / "pt.md").read_text()
     assert "| pure PRM, 100 samples |" in md and "| 18.988 |" in md and "learned policy" in md
+
+
+def test_iqm_and_its_bootstrap_interval():
+    from trainer.report import iqm, iqm_ci
+
+    assert iqm([0, 1, 2, 3, 100]) == 2.0  # floor(5/4) = 1 dropped from each end
+    assert iqm([10, 20, 30, 40, 50, 60, 70, 1000]) == 45.0  # 2 dropped from each end
+    assert iqm([5.0]) == 5.0
+    x = [90.0, 92.0, 95.0, 97.0, 99.0]
+    lo, hi = iqm_ci(x)
+    assert min(x) <= lo <= iqm(x) <= hi <= max(x) and hi - lo > 1
+    assert iqm_ci(x) == (lo, hi), "seeded: the same runs give the same interval"
