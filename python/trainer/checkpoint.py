@@ -94,9 +94,17 @@ def load_actor(path: str | Path) -> torch.nn.Module:
 
     from trainer.networks import Actor
 
+    import silp
+
     path = Path(path)
     if not path.exists():
         raise CheckpointError(f"no actor file at {path}")
+    # The Rust runtime's loader decides what a valid actor file is (f32 tensors of the
+    # declared shapes, every weight finite), for silp-eval, NativePolicy and silp-env alike.
+    try:
+        silp.NativePolicy(str(path))
+    except silp.SilpError as e:
+        raise CheckpointError(f"invalid actor {path}: {e}") from e
     try:
         with safe_open(str(path), "pt") as f:
             meta = {k: json.loads(v) for k, v in (f.metadata() or {}).items()}

@@ -1023,3 +1023,37 @@ def test_tensorboard_logs_against_env_steps_with_prefixed_tags_and_hparams(tmp_p
     final = {t: acc.Scalars(t)[-1].value for t in tags if t.startswith("hparam/")}
     assert final["hparam/eval/success_rate"] == pytest.approx(float(rows[-1]["eval/success_rate"]))
     assert "losses/alpha" in rows[-1] and "sps" in rows[-1]
+
+
+@pytest.mark.parametrize("spoil", ["float16", "float64", "nan"])
+def test_silp_eval_and_the_native_runtime_agree_on_invalid_actor_files(tmp_path, spoil):
+    """An actor file NativePolicy rejects (another dtype, a NaN weight) is a CheckpointError
+    for load_actor too, so silp-eval fails before evaluating anything."""
+    import torch
+    from safetensors.torch import load_file, save_file
+
+    from trainer.checkpoint import CheckpointError, load_actor
+
+    train(tmp_path, "--method", "baseline", "--epochs", "2", "--run-name", "r")
+    good = tmp_path / "r" / "actor.safetensors"
+    load_actor(good)
+    silp.NativePolicy(str(good))
+    from safetensors import safe_open
+
+    with safe_open(str(good), "pt") as f:
+        meta = f.metadata()
+    tensors = load_file(str(good))
+    name = sorted(tensors)[0]
+    if spoil == "nan":
+        tensors[name] = tensors[name].clone()
+        tensors[name].view(-1)[0] = float("nan")
+    else:
+        tensors = {k: v.to(getattr(torch, spoil)) for k, v in tensors.items()}
+    bad = tmp_path / f"{spoil}.safetensors"
+    save_file(tensors, str(bad), metadata=meta)
+    with pytest.raises(silp.PolicyFormatError):
+        silp.NativePolicy(str(bad))
+    with pytest.raises(CheckpointError, match="invalid actor"):
+        load_actor(bad)
+    p = subprocess.run([str(Path(sys.executable).parent / "silp-eval"), "--policy", str(bad)], capture_output=True, text=True)
+    assert p.returncode == 2 and "invalid actor" in p.stderr, p.stderr[-500:]
