@@ -122,6 +122,43 @@ def test_stable_baselines3_her_replay_buffer_runs_unchanged():
     assert ok.all()
 
 
+def test_sb3_vec_env_over_the_native_vec_env_trains_sac_with_her():
+    """silp.sb3.SB3VecEnv steps like SilpVectorEnv (same seeds, same transitions) and SB3's
+    SAC with HerReplayBuffer trains on it unchanged, relabelling with our compute_reward."""
+    sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is installed by scripts/setup.sh")
+    from silp.sb3 import SB3VecEnv
+
+    venv = SB3VecEnv(task=2, num_envs=4, seed=3, max_steps=20)
+    ref = silp.VecEnv(task=2, num_envs=4, seed=3, max_steps=20)
+    obs, want = venv.reset(), ref.reset(3)
+    np.testing.assert_array_equal(obs["achieved_goal"], want[:, 3:6])
+    rng, finished = np.random.default_rng(0), 0
+    for _ in range(45):
+        a = rng.uniform(-1, 1, (4, 3)).astype(np.float32)
+        obs, rew, done, infos = venv.step(a)
+        o2, r2, te, tr, co, fo = ref.step(a.astype(np.float64))
+        np.testing.assert_array_equal(obs["observation"], o2[:, :12])
+        np.testing.assert_allclose(rew, r2, rtol=1e-6)
+        np.testing.assert_array_equal(done, te | tr)
+        for i in np.flatnonzero(done):
+            finished += 1
+            np.testing.assert_array_equal(infos[i]["terminal_observation"]["achieved_goal"], fo[i, 3:6])
+            assert infos[i]["TimeLimit.truncated"] == bool(tr[i] and not te[i])
+    assert finished >= 4
+    assert len(venv.get_images()) == 4
+    model = sb3.SAC(
+        "MultiInputPolicy", SB3VecEnv(task=2, num_envs=4, seed=0, max_steps=20), replay_buffer_class=sb3.HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        learning_starts=100, batch_size=32, policy_kwargs={"net_arch": [16]}, seed=0, device="cpu",
+    )
+    model.learn(240)
+    assert model.num_timesteps == 240
+    sample = model.replay_buffer.sample(64)
+    d = np.linalg.norm(sample.next_observations["achieved_goal"].numpy() - sample.observations["desired_goal"].numpy(), axis=-1)
+    r = sample.rewards.numpy().ravel()
+    assert (np.isclose(r, -d, atol=1e-5) | (r == 1.0) | (r == -10.0)).all()
+
+
 def test_gymnasium_conventions_spec_spaces_and_vector_infos():
     """The spec carries T, actions are float32 boxes, and the vector env's infos carry
     gymnasium's ``_key`` masks and a ``final_info`` for the envs that finished."""
