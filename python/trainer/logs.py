@@ -62,19 +62,24 @@ def plot_curves(rows: list[dict], path: Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from matplotlib.ticker import MaxNLocator
+
     ep = [r["epoch"] for r in rows]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
-    a.plot(ep, [100 * r["eval/success_rate"] for r in rows], color="tab:red", label="actor")
+    # Markers, so that a run with one evaluation so far shows its point.
+    a.plot(ep, [100 * r["eval/success_rate"] for r in rows], color="tab:red", marker="o", ms=3, label="actor")
     emas = sorted({k for r in rows for k in r if k.startswith("eval_ema") and k.endswith("/success_rate")})
     for k in emas:
-        a.plot(ep, [100 * r.get(k, float("nan")) for r in rows], label="average, rate " + k.split("/")[0].removeprefix("eval_ema"), alpha=0.8)
+        a.plot(ep, [100 * r.get(k, float("nan")) for r in rows], marker=".", label="average, rate " + k.split("/")[0].removeprefix("eval_ema"), alpha=0.8)
     if emas:
         a.legend(loc="lower right", fontsize=8)
     a.set(xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100), title=title)
     a.grid(alpha=0.3)
-    b.plot(ep, [r["env_steps"] for r in rows], color="tab:blue")
+    b.plot(ep, [r["env_steps"] for r in rows], color="tab:blue", marker="o", ms=3)
     b.set(xlabel="epoch", ylabel="accumulated environment steps")
     b.grid(alpha=0.3)
+    for ax in (a, b):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     fig.tight_layout()
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=120)

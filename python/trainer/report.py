@@ -379,15 +379,30 @@ def figure(groups, path: Path, tasks: list[int] | None = None) -> None:
             if st.any():  # BC takes no environment steps
                 b.plot(ep, st.mean(0), label=text, color=line.get_color())
                 b.fill_between(ep, st.mean(0) - st.std(0), st.mean(0) + st.std(0), alpha=0.2, color=line.get_color())
-        a.set(title=f"Task {task}", xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100))
-        b.set(title=f"Task {task}", xlabel="epoch", ylabel="accumulated environment steps")
+        a.set(title=f"Task {task}: success rate", xlabel="epoch", ylabel="evaluation success rate (%)", ylim=(0, 100))
+        b.set(title=f"Task {task}: accumulated environment steps", xlabel="epoch", ylabel="environment steps")
         for ax in (a, b):
             ax.grid(alpha=0.3)
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=8)
+        handles, labels = a.get_legend_handles_labels()
+        if handles:  # one legend per task, beside the panels, covering no curve
+            b.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path)
     plt.close(fig)
+
+
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+"""Every report figure is written in these formats, side by side (PNG for a quick look, PDF and
+SVG for papers)."""
+
+
+def save_figure(fig, path: Path) -> None:
+    """``fig`` as ``path`` (PNG) and beside it as PDF and SVG, each through a temporary name."""
+    for suffix in FIGURE_FORMATS:
+        target = path.with_suffix(suffix)
+        tmp = target.with_name(target.stem + ".tmp" + suffix)
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        tmp.replace(target)
 
 
 def main(argv: list[str] | None = None) -> int:

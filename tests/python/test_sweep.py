@@ -250,8 +250,12 @@ def test_report_table1_from_known_metrics(tmp_path):
     assert "| 2 | SAC-bc | 1 | 40 | 12.5 | 11.2 | 12.5 | never (0/1) |" in detail
     assert cli("report", str(runs), "--out", str(tmp_path / "rep10"), "--reach", "0.1").returncode == 0
     assert "| 2 | SAC-bc | 1 | 40 | 12.5 | 11.2 | 12.5 | epoch 20 (1/1) |" in (tmp_path / "rep10" / "table.md").read_text()
-    for png in ("fig4_task1.png", "fig4_task2.png", "curves.png"):
-        assert (rep / png).stat().st_size > 1000, png
+    for name in ("fig4_task1", "fig4_task2", "curves"):
+        for suffix in (".png", ".pdf", ".svg"):
+            assert (rep / (name + suffix)).stat().st_size > 1000, name + suffix
+    svg = (rep / "fig4_task2.svg").read_text()
+    assert "Task 2: success rate" in svg and "Task 2: accumulated environment steps" in svg
+    assert not list(rep.glob("*.tmp.*")), "no temporary files left"
     assert (rep / "table.md").read_text().count("\n") == 2 + 3 + 2
 
 
