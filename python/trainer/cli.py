@@ -50,6 +50,9 @@ def train_main(argv: list[str] | None = None) -> int:
     except (ConfigError, CheckpointError, NanLossError) as e:
         print(f"silp-train: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # the run folder cannot be written
+        print(f"silp-train: cannot write the run folder {cfg.run_dir}: {e}", file=sys.stderr)
+        return 2
     d = cfg.run_dir
     keys = ["epoch", "env_steps", "updates", "wall_s", "eval/success_rate"] + [
         k for k in last if k.startswith(("eval_ema", "select/", "test")) and k.endswith(("/success_rate", "/epoch", "/policy"))

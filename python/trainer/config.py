@@ -420,7 +420,10 @@ class TrainConfig:
             raise ConfigError(f"unknown gemm {self.gemm!r}; valid: {', '.join(GEMM_BACKENDS)}")
         if self.matmul_precision not in PRECISIONS:
             raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
-        for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every"):
+        if not self.hidden or any(int(h) < 1 for h in self.hidden):
+            raise ConfigError(f"hidden needs at least one layer, each of at least 1 unit, got {list(self.hidden)}")
+        for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every",
+                  "buffer_size", "demo_buffer_size", "threads"):
             if getattr(self, f) < 1:
                 raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")
         for f in ("success_radius", "eval_success_radius"):

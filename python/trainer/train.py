@@ -22,7 +22,7 @@ from trainer import checkpoint as ckpt_io
 from trainer import provenance
 from trainer.agent import Agent
 from trainer.checkpoint import CheckpointError
-from trainer.config import TrainConfig
+from trainer.config import ConfigError, TrainConfig
 from trainer.demos import PrmDemos, collect_policy_demos, plan_silp_demos
 from trainer.stay_rows import stay_rows
 from trainer.evaluate import Evaluator, reachable_draws
@@ -70,7 +70,7 @@ class Trainer:
         self.cfg = cfg
         torch.set_num_threads(cfg.threads)
         if cfg.device.startswith("cuda") and not torch.cuda.is_available():
-            raise ValueError(f"device {cfg.device!r} requested but CUDA is not available")
+            raise ConfigError(f"device {cfg.device!r} requested but CUDA is not available on this machine")
         self.device = torch.device(cfg.device)
         torch.manual_seed(cfg.seed)
         self.rng = np.random.default_rng(cfg.seed)

@@ -1057,3 +1057,23 @@ def test_silp_eval_and_the_native_runtime_agree_on_invalid_actor_files(tmp_path,
         load_actor(bad)
     p = subprocess.run([str(Path(sys.executable).parent / "silp-eval"), "--policy", str(bad)], capture_output=True, text=True)
     assert p.returncode == 2 and "invalid actor" in p.stderr, p.stderr[-500:]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--hidden", "0"], "hidden needs"),
+        (["--buffer-size", "0"], "buffer_size must be at least 1"),
+        (["--threads", "0"], "threads must be at least 1"),
+        (["--device", "cuda"], "CUDA is not available"),
+        (["--out", "/proc/silp-x"], "cannot write the run folder"),
+    ],
+)
+def test_bad_trainer_input_is_a_named_error_not_a_traceback(tmp_path, args, message):
+    import torch
+
+    if args[0] == "--device" and torch.cuda.is_available():
+        pytest.skip("this machine has CUDA")
+    cmd = [sys.executable, "-m", "trainer", *TINY, "--out", str(tmp_path), *args]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr, p.stderr[-800:]
