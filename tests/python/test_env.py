@@ -188,3 +188,17 @@ def test_hostile_action_objects_raise_named_errors(obj):
         env.step(obj)
     except silp.SilpError:
         pass
+
+
+@pytest.mark.parametrize(
+    "action", [np.array([0.1 + 1j, 0, 0]), ["0.1", "0", "0"], np.array(["0.1", "0", "0"]), [np.datetime64("2026-01-01")] * 3, [object()] * 3]
+)
+def test_non_real_actions_are_shape_errors_not_silent_casts(action):
+    env = silp.Env(seed=0)
+    s = env.reset(0)
+    with pytest.raises(silp.ShapeError, match="real numbers"):
+        env.step(action)
+    np.testing.assert_array_equal(env.observation(), s)
+    assert env.elapsed == 0
+    env.step(np.array([1, 0, 0], np.int32))  # integers and bools are real numbers
+    assert env.elapsed == 1

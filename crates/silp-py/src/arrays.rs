@@ -5,8 +5,9 @@ use pyo3::prelude::*;
 
 use crate::errors::{shape_err, silp_err};
 
-/// Reads `obj` as a contiguous float64 array, converting other numeric dtypes and
-/// sequences with `numpy.ascontiguousarray`. Non-numeric input raises `ShapeError`.
+/// Reads `obj` as a contiguous float64 array, converting other real dtypes (float, integer,
+/// bool) and sequences of them with `numpy.ascontiguousarray`. Anything else (complex,
+/// strings, dates, objects) raises `ShapeError`: nothing is silently cast.
 pub fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
         if a.is_c_contiguous() {
@@ -15,8 +16,19 @@ pub fn as_f64<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<PyReadonlyAr
     }
     let py = obj.py();
     let np = py.import("numpy")?;
+    let raw = np
+        .call_method1("asarray", (obj,))
+        .map_err(|e| silp_err("ShapeError", format!("{what} must be a float64 array: {e}")))?;
+    let dtype = raw.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u" | "b") {
+        return Err(silp_err(
+            "ShapeError",
+            format!("{what} must hold real numbers, got dtype {}", dtype.str()?),
+        ));
+    }
     let converted = np
-        .call_method1("ascontiguousarray", (obj, np.getattr("float64")?))
+        .call_method1("ascontiguousarray", (raw, np.getattr("float64")?))
         .map_err(|e| silp_err("ShapeError", format!("{what} must be a float64 array: {e}")))?;
     let arr = converted
         .cast_into::<PyArrayDyn<f64>>()
