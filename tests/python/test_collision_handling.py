@@ -162,3 +162,26 @@ def test_random_phase_explores_with_valid_actions(tmp_path):
     assert collisions["valid"] == 0 and collisions["uniform"] > 20, collisions
     with pytest.raises(ConfigError, match="valid, uniform"):
         TrainConfig(random_actions="gaussian").validate()
+
+
+@pytest.mark.parametrize("handling", ["store", "skip", "terminate", "in-step"])
+def test_planner_mcap_safety_filter_and_moving_scenes_work_under_every_collision_type(tmp_path, handling):
+    from trainer.demos import plan_silp_demos
+
+    rng = np.random.default_rng(0)
+    moving = silp.VecEnv(task=2, num_envs=6, seed=1, max_steps=40, collision_handling=handling, scenario="jump")
+    em = run_episodes(moving, 1, lambda o: rng.uniform(-1, 1, (len(o), 3)))
+    moved = [(em.visited[1 : em.length[i] + 1, i, 6:15] != em.visited[0, i, 6:15]).any() for i in range(6)]
+    assert em.collided.any() and any(moved)
+    # The planner takes static scenes (one obstacle and goal per episode).
+    venv = silp.VecEnv(task=2, num_envs=6, seed=1, max_steps=40, collision_handling=handling)
+    e = run_episodes(venv, 1, lambda o: rng.uniform(-1, 1, (len(o), 3)))
+    assert e.collided.any()
+    obs, act, rew, next_obs, done, _ = plan_silp_demos(e, TrainConfig(collision_handling=handling), seed=0)
+    assert len(obs) > 0 and np.isfinite(rew).all() and (np.abs(act) <= 1 + 1e-9).all()
+    safe = silp.VecEnv(task=2, num_envs=6, seed=1, max_steps=40, collision_handling=handling, safety_filter=True)
+    e2 = run_episodes(safe, 1, lambda o: rng.uniform(-1, 1, (len(o), 3)))
+    assert e2.collided.sum() < e.collided.sum() and safe.filter_stats()["steps"] == int(e2.length.sum())
+    out = tmp_path / "x.mcap"
+    stats = silp.record_mcap(str(out), lambda o: np.array([0.3, 1.0, -1.0]), task=2, episodes=2, max_steps=30, collision_handling=handling)
+    assert stats["collisions"] > 0 and out.stat().st_size > 0
