@@ -69,8 +69,7 @@ def test_vec_env_executed_actions_match_single_env_replays(handling):
             assert e.collided[e.length[i] - 1, i] and not e.success[i], "a collision ends the episode as a failure"
     assert replayed > n
     recovery_rows = np.abs(e.act - PUSH).max(axis=-1) > 0
-    for t_max in [e.length.max()]:
-        assert recovery_rows[:t_max].any() == (handling in ("store", "skip"))
+    assert recovery_rows[: e.length.max()].any() == (handling in ("store", "skip"))
 
 
 def test_trainer_stores_collisions_under_store_and_not_under_skip(tmp_path):
@@ -134,16 +133,15 @@ def test_valid_actions_predict_the_steps_collisions(exit_mode):
     without changing the envs (in-step handling: every step executes its command)."""
     n, rng = 16, np.random.default_rng(1)
     venv = silp.VecEnv(task=2, num_envs=n, seed=3, workspace_exit=exit_mode, collision_handling="in-step")
-    obs = venv.reset(3).copy()
+    venv.reset(3)
     invalid = 0
     for _ in range(60):
         a = rng.uniform(-1, 1, (n, 3))
         valid = venv.valid_actions(a)
         np.testing.assert_array_equal(venv.valid_actions(a), valid)
-        o2, _r, _te, _tr, coll, _fo = venv.step(a)
+        coll = venv.step(a)[4]
         np.testing.assert_array_equal(coll, ~valid)
         invalid += int((~valid).sum())
-        obs = o2.copy()
     assert invalid > 30, invalid
     with pytest.raises(silp.ShapeError):
         venv.valid_actions(np.zeros((n - 1, 3)))
