@@ -45,7 +45,7 @@ def timed(fn) -> tuple[float, float]:
 
 
 def bench_vecenv(actions: np.ndarray, batch: int, reps: int) -> dict:
-    v = silp.VecEnv(task=2, num_envs=batch, seed=0, max_steps=10**9)
+    v = silp.VecEnv(task=2, num_envs=batch, seed=0, max_steps=silp.MAX_EPISODE_STEPS)
     start = silp.Robot().ik(START_TCP)[0]
     calls = len(actions) // batch
     acts = actions[: calls * batch].reshape(calls, batch, 3)
@@ -92,10 +92,10 @@ def bench_task2_random(batch: int, reps: int, calls: int = 400) -> dict:
 
 def bench_single(actions: np.ndarray, reps: int, gym_api: bool) -> dict:
     if gym_api:
-        env = silp.SilpReachEnv(task=2, max_steps=10**9)
+        env = silp.SilpReachEnv(task=2, max_steps=silp.MAX_EPISODE_STEPS)
         native = env.native
     else:
-        native = silp.Env(task=2, max_steps=10**9)
+        native = silp.Env(task=2, max_steps=silp.MAX_EPISODE_STEPS)
         env = None
     start = silp.Robot().ik(START_TCP)[0]
     rows = [np.ascontiguousarray(a) for a in actions]

@@ -5,7 +5,28 @@ re-exports them and adds gymnasium environments. Importing it registers the ids
 ``silp/Reach-Task1-v0``, ``silp/Reach-Task2-v0`` and ``silp/Reach-Task3-v0``.
 """
 
-from silp._silp import ACTION_SCALE, DEFAULT_SUCCESS_RADIUS, STATE_DIM, Env, NativePolicy, Robot, VecEnv, __version__, plan_demos_batch, prm_plan, record_mcap, split_seed
+from silp._silp import (
+    ACTION_SCALE,
+    DEFAULT_SUCCESS_RADIUS,
+    MAX_EPISODE_STEPS,
+    MAX_NUM_ENVS,
+    MAX_PLAN_STATES,
+    MAX_PRM_EDGES,
+    MAX_PRM_K,
+    MAX_PRM_SAMPLES,
+    MAX_RECOVERY_TRIES,
+    MAX_ROLLOUT_EPISODES,
+    STATE_DIM,
+    Env,
+    NativePolicy,
+    Robot,
+    VecEnv,
+    __version__,
+    plan_demos_batch,
+    prm_plan,
+    record_mcap,
+    split_seed,
+)
 from silp.errors import (
     EpisodeOverError,
     InvalidConfigError,
@@ -30,6 +51,14 @@ register_envs()
 __all__ = [
     "ACTION_SCALE",
     "DEFAULT_SUCCESS_RADIUS",
+    "MAX_NUM_ENVS",
+    "MAX_EPISODE_STEPS",
+    "MAX_RECOVERY_TRIES",
+    "MAX_ROLLOUT_EPISODES",
+    "MAX_PRM_SAMPLES",
+    "MAX_PRM_K",
+    "MAX_PRM_EDGES",
+    "MAX_PLAN_STATES",
     "STATE_DIM",
     "Env",
     "NativePolicy",

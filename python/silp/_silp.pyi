@@ -16,6 +16,14 @@ _ArrayLike: TypeAlias = npt.ArrayLike
 STATE_DIM: int
 ACTION_SCALE: float
 DEFAULT_SUCCESS_RADIUS: float
+MAX_NUM_ENVS: int
+MAX_EPISODE_STEPS: int
+MAX_RECOVERY_TRIES: int
+MAX_ROLLOUT_EPISODES: int
+MAX_PRM_SAMPLES: int
+MAX_PRM_K: int
+MAX_PRM_EDGES: int
+MAX_PLAN_STATES: int
 __version__: str
 
 def split_seed(seed: int, index: int) -> int:

@@ -2,7 +2,10 @@
 
 ``SilpError`` is the base. Bad input raises a subclass of ``ValueError`` as well, so
 code that catches ``ValueError`` keeps working; a missing URDF raises a subclass of
-``FileNotFoundError``.
+``FileNotFoundError``. An integer argument out of its range (negative, above a ``MAX_*``
+bound, ``2**64`` and beyond) is an ``InvalidConfigError`` naming it; an argument of the
+wrong type (a float where an integer is asked for, a number where a name is) is Python's
+own ``TypeError``, naming the argument.
 """
 
 __all__ = [

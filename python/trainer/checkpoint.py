@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors.torch import save_file
+from safetensors.torch import save
 
-from trainer.config import LEGACY
+from trainer.config import with_legacy
 
 
 class CheckpointError(RuntimeError):
@@ -63,7 +63,7 @@ def load(path: Path, identity: dict) -> dict:
         raise CheckpointError(f"checkpoint {path} has no configuration identity; it was not written by silp-train")
     # A setting added after the checkpoint was written had its legacy value then.
     try:
-        theirs = {**LEGACY, **json.loads(ckpt["identity"])}
+        theirs = with_legacy(json.loads(ckpt["identity"]))
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"checkpoint {path} has an unreadable configuration identity: {e}") from e
     if theirs != identity:
@@ -80,11 +80,30 @@ def actor_meta(cfg, **extra) -> dict:
     return {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": OBS, "act_dim": ACT, **extra}
 
 
+def canonical_header(blob: bytes) -> bytes:
+    """``blob`` (a safetensors file) with its ``__metadata__`` keys in sorted order.
+
+    The safetensors writer emits the metadata map in hash order, which changes from one call
+    to the next; sorting it makes identical weights and metadata identical bytes. The header
+    keeps its length (the same JSON, reordered, padded with spaces as the format allows)."""
+    n = int.from_bytes(blob[:8], "little")
+    header = json.loads(blob[8 : 8 + n])
+    meta = header.pop("__metadata__", None)
+    ordered = {"__metadata__": dict(sorted(meta.items()))} if meta else {}
+    ordered.update(header)
+    text = json.dumps(ordered, separators=(",", ":"), ensure_ascii=False).encode()
+    if len(text) > n:
+        raise ValueError(f"re-serialised safetensors header is {len(text)} bytes, longer than the {n} written")
+    return blob[:8] + text.ljust(n, b" ") + blob[8 + n :]
+
+
 def export_actor(actor: torch.nn.Module, path: Path, meta: dict) -> None:
-    """Writes the actor's weights as safetensors with the architecture in the metadata."""
+    """Writes the actor's weights as safetensors with the architecture in the metadata
+    (atomically; the same weights and metadata give the same bytes)."""
     tensors = {k: v.detach().cpu().contiguous() for k, v in actor.state_dict().items()}
+    blob = canonical_header(save(tensors, metadata={k: json.dumps(v) for k, v in meta.items()}))
     tmp = path.with_suffix(".tmp")
-    save_file(tensors, str(tmp), metadata={k: json.dumps(v) for k, v in meta.items()})
+    tmp.write_bytes(blob)
     os.replace(tmp, path)
 
 

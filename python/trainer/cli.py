@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -104,6 +105,12 @@ def eval_main(argv: list[str] | None = None) -> int:
     except CheckpointError as e:
         print(f"silp-eval: {e}", file=sys.stderr)
         return 2
+    if cfg.mcap is not None:
+        # fail before the evaluation, not after it
+        folder = cfg.mcap.parent if str(cfg.mcap.parent) else Path(".")
+        if cfg.mcap.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+            print(f"silp-eval: cannot write --mcap {cfg.mcap} (not a writable folder: {folder})", file=sys.stderr)
+            return 2
 
     pol = actor_policy(actor)
 

@@ -6,8 +6,10 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import typing
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from silp import DEFAULT_SUCCESS_RADIUS
 
@@ -39,6 +41,16 @@ LEGACY = {
 """Settings added after the first runs, with the value those runs had: a ``config.json`` or
 checkpoint without one of them was written by a run that behaved so (``goal_delta`` is on
 by default now, but runs from before it existed had no such input)."""
+
+
+def with_legacy(settings: dict) -> dict:
+    """``settings`` (a loaded ``config.json`` or checkpoint identity) completed with the
+    :data:`LEGACY` value of every setting it lacks. Task 1 has one obstacle region, so its
+    old runs read as ``obstacle_region="authors"``."""
+    out = {**LEGACY, **settings}
+    if "obstacle_region" not in settings and out.get("task") == 1:
+        out["obstacle_region"] = "authors"
+    return out
 
 
 PRESETS: dict[str, dict] = {
@@ -89,6 +101,35 @@ def manual_supported(cfg: "TrainConfig") -> bool:
 
 class ConfigError(ValueError):
     """A configuration value is invalid (the message lists valid values)."""
+
+
+def _from_json_value(name: str, value: Any, hint: Any) -> Any:
+    """``value`` read from JSON as the field ``name`` of type ``hint`` (int, float, bool, str,
+    Path, ``X | None``, ``tuple[X, ...]``), or a ``ConfigError`` naming the field."""
+    args = typing.get_args(hint)
+    if type(None) in args:
+        if value is None:
+            return None
+        (hint,) = [a for a in args if a is not type(None)]
+        args = typing.get_args(hint)
+    if typing.get_origin(hint) is tuple:
+        if not isinstance(value, list):
+            raise ConfigError(f"config setting {name} must be a list, got {value!r}")
+        return tuple(_from_json_value(f"{name}[{i}]", v, args[0]) for i, v in enumerate(value))
+    ok = {
+        bool: lambda v: isinstance(v, bool),
+        int: lambda v: isinstance(v, int) and not isinstance(v, bool),
+        float: lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+        str: lambda v: isinstance(v, str),
+        Path: lambda v: isinstance(v, str),
+    }[hint]
+    if not ok(value):
+        raise ConfigError(f"config setting {name} must be of type {hint.__name__}, got {value!r}")
+    if hint is float:
+        return float(value)
+    if hint is Path:
+        return Path(value)
+    return value
 
 
 @dataclass
@@ -386,6 +427,10 @@ class TrainConfig:
 
     def validate(self) -> None:
         """Raises ConfigError naming the field and the valid values."""
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ConfigError(f"{f.name} must be finite, got {v}")
         if self.algo not in ALGOS:
             raise ConfigError(f"unknown algo {self.algo!r}; valid: {', '.join(ALGOS)}")
         if self.method not in METHODS:
@@ -495,15 +540,25 @@ class TrainConfig:
 
     @staticmethod
     def from_json(text: str) -> "TrainConfig":
-        d = {**LEGACY, **json.loads(text)}
-        d["hidden"] = tuple(d["hidden"])
-        d["bc_policies"] = tuple(d.get("bc_policies", ()))
-        d["actor_ema"] = tuple(d["actor_ema"])
+        """The configuration a ``config.json`` holds, checked: a ``ConfigError`` names a
+        malformed file, an unknown setting, a value of the wrong JSON type or out of range."""
+        try:
+            loaded = json.loads(text)
+        except (ValueError, RecursionError) as e:
+            raise ConfigError(f"config is not valid JSON: {e}") from None
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"config must be a JSON object of settings, got {type(loaded).__name__}")
+        d = with_legacy(loaded)
         known = {f.name for f in dataclasses.fields(TrainConfig)}
         unknown = sorted(set(d) - known)
         if unknown:
             raise ConfigError(f"config has settings this trainer does not know: {', '.join(unknown)} (written by another version?)")
-        return TrainConfig(**d)
+        hints = typing.get_type_hints(TrainConfig)
+        for name, value in d.items():
+            d[name] = _from_json_value(name, value, hints[name])
+        cfg = TrainConfig(**d)
+        cfg.validate()
+        return cfg
 
     def identity(self) -> dict:
         """The fields a checkpoint must agree on to be resumed (everything but bookkeeping)."""

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from trainer.config import LEGACY
+from trainer.config import LEGACY, with_legacy
 from trainer.logs import on_test_set, read_cell
 from trainer.paper import TABLE_I
 
@@ -130,7 +130,7 @@ def policy_table(groups) -> str:
 def _differing_settings(cfgs: list[dict]) -> list[str]:
     """The training settings (all but :data:`PER_RUN`) on which ``cfgs`` disagree; a field a
     config lacks counts with the value runs from before it existed had (config.LEGACY)."""
-    full = [{**LEGACY, **c} for c in cfgs]
+    full = [with_legacy(c) for c in cfgs]
     keys = set().union(*full) - PER_RUN
     return sorted(k for k in keys if len({json.dumps(c.get(k), sort_keys=True) for c in full}) > 1)
 

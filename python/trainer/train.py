@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -297,6 +298,12 @@ class Trainer:
                 print(f"--resume: no checkpoint in {self.dir}, starting fresh", file=sys.stderr)
         elif self.ckpt_path.exists():
             raise CheckpointError(f"{self.dir} already holds a run; pass --resume to continue it or choose another --run-name")
+        old_metrics = self.dir / "metrics.csv"
+        if self.epoch == 0 and old_metrics.exists():
+            # a run cut before its first checkpoint: it starts over, and its rows are kept
+            kept = self.dir / "metrics.before-restart.csv"
+            os.replace(old_metrics, kept)
+            print(f"{self.dir.name}: starting over without a checkpoint; the earlier metrics.csv is now {kept.name}", file=sys.stderr)
         (self.dir / "config.json").write_text(cfg.to_json())
         ev = self.evaluator
         eval_set = {"task": cfg.task, "seed": cfg.eval_seed, "reachable_only": cfg.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}

@@ -221,6 +221,17 @@ def test_bad_prm_sizes_fail_before_the_output_is_touched(binary: Path, tmp_path:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap"], "no temporary file left"
 
 
+@pytest.mark.parametrize("episodes", ["1000001", "18446744073709551615"])
+def test_too_many_episodes_fail_before_the_output_is_touched(binary: Path, tmp_path: Path, episodes: str) -> None:
+    out = tmp_path / "x.mcap"
+    out.write_bytes(b"a previous file")
+    proc = run(binary, "rollout", "--task", "2", "--episodes", episodes, "--out", str(out))
+    assert proc.returncode == 1 and "panicked" not in proc.stderr, proc.stderr
+    assert "MAX_ROLLOUT_EPISODES" in proc.stderr, proc.stderr
+    assert out.read_bytes() == b"a previous file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap"], "no temporary file left"
+
+
 def test_unwritable_output_fails_naming_the_path(binary: Path) -> None:
     proc = run(binary, "rollout", "--task", "1", "--episodes", "1", "--out", "/nonexistent/dir/x.mcap")
     assert proc.returncode != 0

@@ -46,6 +46,22 @@ def test_native_actions_match_torch(tmp_path: Path, hidden: tuple[int, ...], alg
     np.testing.assert_array_equal(native.act(states[7]), got[7])
 
 
+def test_exports_of_the_same_actor_are_the_same_bytes(tmp_path: Path) -> None:
+    # The safetensors writer orders the metadata by hash; the export sorts it.
+    blobs = set()
+    for i in range(6):
+        path = tmp_path / f"a{i}.safetensors"
+        make_actor(path, (16, 8), "sac")
+        blobs.add(path.read_bytes())
+        assert not path.with_suffix(".tmp").exists()
+    assert len(blobs) == 1
+    blob = blobs.pop()
+    n = int.from_bytes(blob[:8], "little")
+    header = json.loads(blob[8 : 8 + n])
+    assert list(header["__metadata__"]) == sorted(header["__metadata__"]) == ["act_dim", "algo", "hidden", "obs_dim"]
+    assert silp.NativePolicy(tmp_path / "a0.safetensors").hidden == [16, 8]
+
+
 def test_bad_policy_files_raise_named_errors(tmp_path: Path) -> None:
     with pytest.raises(silp.PolicyNotFoundError):
         silp.NativePolicy(tmp_path / "missing.safetensors")

@@ -9,6 +9,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -916,6 +917,21 @@ def test_resume_rejects_other_config_and_corrupt_files(tmp_path):
     assert p.returncode != 0 and "--resume" in p.stderr
 
 
+def test_a_restart_without_checkpoint_keeps_the_earlier_metrics(tmp_path):
+    train(tmp_path, "--method", "baseline", "--epochs", "2")
+    run = tmp_path / "task2_sac_baseline_s0"
+    before = (run / "metrics.csv").read_text()
+    assert metrics(run)[-1]["epoch"] == "2"
+    (run / "checkpoint.pt").unlink()  # as if cut before its first checkpoint
+    for extra in ((), ("--resume",)):
+        p = train(tmp_path, "--method", "baseline", "--epochs", "1", *extra)
+        assert "metrics.before-restart.csv" in p.stderr, p.stderr[-2000:]
+        assert (run / "metrics.before-restart.csv").read_text() == before
+        assert [r["epoch"] for r in metrics(run)] == ["1"]
+        (run / "checkpoint.pt").unlink()
+        before = (run / "metrics.csv").read_text()
+
+
 def test_config_validation():
     with pytest.raises(ConfigError, match="sac, ddpg"):
         TrainConfig(algo="ppo").validate()
@@ -1057,6 +1073,23 @@ def test_silp_eval_and_the_native_runtime_agree_on_invalid_actor_files(tmp_path,
         load_actor(bad)
     p = subprocess.run([str(Path(sys.executable).parent / "silp-eval"), "--policy", str(bad)], capture_output=True, text=True)
     assert p.returncode == 2 and "invalid actor" in p.stderr, p.stderr[-500:]
+
+
+def test_silp_eval_rejects_an_unwritable_mcap_before_evaluating(tmp_path):
+    from test_native_safety import make_actor
+
+    actor = tmp_path / "actor.safetensors"
+    make_actor(actor, (8, 8), "sac")
+    exe = str(Path(sys.executable).parent / "silp-eval")
+    for bad in ("/nonexistent/dir/x.mcap", str(tmp_path)):
+        t0 = time.monotonic()
+        p = subprocess.run([exe, "--policy", str(actor), "--episodes", "1000", "--mcap", bad], capture_output=True, text=True)
+        assert p.returncode == 2 and "cannot write --mcap" in p.stderr, p.stderr[-500:]
+        assert p.stdout == "", "nothing was evaluated"
+        assert time.monotonic() - t0 < 30
+    p = subprocess.run([exe, "--policy", str(actor), "--episodes", "3", "--mcap", str(tmp_path / "ok.mcap")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-500:]
+    assert (tmp_path / "ok.mcap").stat().st_size > 0
 
 
 @pytest.mark.parametrize(

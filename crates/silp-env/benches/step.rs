@@ -30,7 +30,7 @@ fn bench(c: &mut Criterion) {
         .collect();
 
     let cfg = EnvConfig {
-        max_steps: u32::MAX,
+        max_steps: silp_env::MAX_EPISODE_STEPS,
         ..EnvConfig::default()
     };
     let mut env = ReachEnv::new(cfg, 0).unwrap_or_else(|e| panic!("{e}"));

@@ -99,6 +99,12 @@ impl Default for EnvConfig {
     }
 }
 
+/// The longest episode an env runs (10⁷ × the paper's T = 100; the step benchmarks walk
+/// millions of steps in one episode).
+pub const MAX_EPISODE_STEPS: u32 = 1_000_000_000;
+/// The most random actions one in-step collision recovery tries.
+pub const MAX_RECOVERY_TRIES: u32 = 10_000;
+
 impl EnvConfig {
     /// Checks every value; errors name the setting.
     pub fn validate(&self) -> Result<()> {
@@ -109,8 +115,19 @@ impl EnvConfig {
                 reason,
             })
         };
-        if self.max_steps == 0 {
-            return bad("max_steps", "0".into(), "must be at least 1");
+        if self.max_steps == 0 || self.max_steps > MAX_EPISODE_STEPS {
+            return bad(
+                "max_steps",
+                self.max_steps.to_string(),
+                "must be between 1 and MAX_EPISODE_STEPS (10^9)",
+            );
+        }
+        if self.recovery_tries > MAX_RECOVERY_TRIES {
+            return bad(
+                "recovery_tries",
+                self.recovery_tries.to_string(),
+                "must be at most MAX_RECOVERY_TRIES (10 000)",
+            );
         }
         self.reward.validate()?;
         self.workspace.validate_workspace()?;

@@ -9,6 +9,11 @@
 //! during an episode, [`SafetyFilter`] (a clarabel QP) keeps the arm clear of them, and
 //! [`NativePolicy`] runs a trained actor exported by the Python trainer.
 //!
+//! Cargo features (all on by default): `mcap` (the [`mcap_log`] writer), `policy`
+//! ([`NativePolicy`], safetensors), `rapier` ([`RapierScene`]) and `safety-filter`
+//! ([`SafetyFilter`]'s clarabel QP). The environment needs none of them; the planner crate
+//! builds without them.
+//!
 //! ```
 //! use silp_env::{EnvConfig, ReachEnv};
 //! let mut env = ReachEnv::new(EnvConfig::default(), 7).unwrap();
@@ -19,11 +24,15 @@
 
 mod collision;
 mod collision_handling;
+#[cfg(feature = "policy")]
 mod dense;
 mod env;
 mod error;
+#[cfg(feature = "mcap")]
 pub mod mcap_log;
+#[cfg(feature = "policy")]
 mod policy;
+#[cfg(feature = "rapier")]
 mod rapier_world;
 mod reward;
 mod safety_filter;
@@ -37,9 +46,13 @@ pub use collision::{
     ArmCollision, Contact, PlacedShape, Proximity, MAX_FRAMES, TABLE_EXEMPT_LINKS,
 };
 pub use collision_handling::{CollisionHandling, COLLISION_HANDLING_NAMES};
-pub use env::{ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo};
+pub use env::{
+    ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo, MAX_EPISODE_STEPS, MAX_RECOVERY_TRIES,
+};
 pub use error::{EnvError, Result};
+#[cfg(feature = "policy")]
 pub use policy::NativePolicy;
+#[cfg(feature = "rapier")]
 pub use rapier_world::RapierScene;
 pub use reward::{distance, RewardConfig, DEFAULT_SUCCESS_RADIUS};
 pub use safety_filter::{

@@ -94,6 +94,21 @@ pub const CHANNELS: [(&str, &str); 6] = [
     (TOPIC_EPISODE, "silp.Episode"),
 ];
 
+/// The most episodes one recording holds (the paper's test set is 1000).
+pub const MAX_ROLLOUT_EPISODES: u64 = 1_000_000;
+
+/// Checks a requested episode count against [`MAX_ROLLOUT_EPISODES`], before any file is made.
+pub fn check_rollout_episodes(episodes: u64) -> Result<()> {
+    if episodes > MAX_ROLLOUT_EPISODES {
+        return Err(EnvError::InvalidConfig {
+            field: "episodes",
+            value: episodes.to_string(),
+            reason: "must be at most MAX_ROLLOUT_EPISODES (1 000 000)",
+        });
+    }
+    Ok(())
+}
+
 /// What a [`McapRolloutWriter`] has written so far.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RolloutStats {

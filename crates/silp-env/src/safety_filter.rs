@@ -28,7 +28,9 @@
 //! A failure of the relaxed QP is an error ([`EnvError::SafetyFilter`]), never a
 //! silent zero action.
 
+#[cfg(feature = "safety-filter")]
 use clarabel::algebra::CscMatrix;
+#[cfg(feature = "safety-filter")]
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
@@ -78,6 +80,13 @@ impl SafetyFilterConfig {
                 reason,
             })
         };
+        if cfg!(not(feature = "safety-filter")) {
+            return bad(
+                "safety_filter",
+                self.margin,
+                "needs silp-env's `safety-filter` feature (the QP solver), off in this build",
+            );
+        }
         if !(self.margin.is_finite() && self.margin >= 0.0) {
             return bad("safety margin", self.margin, "must be finite and >= 0");
         }
@@ -87,6 +96,20 @@ impl SafetyFilterConfig {
                 self.workspace_margin,
                 "must be finite and >= 0",
             );
+        }
+        // A margin that reaches the activation distance is the margin's fault (the setting
+        // a user changes), so the message names it.
+        for (field, m) in [
+            ("safety margin", self.margin),
+            ("safety workspace_margin", self.workspace_margin),
+        ] {
+            if self.activation.is_finite() && m >= self.activation {
+                return Err(EnvError::InvalidConfig {
+                    field,
+                    value: format!("{m} (activation distance {})", self.activation),
+                    reason: "must be smaller than the activation distance",
+                });
+            }
         }
         if !(self.activation.is_finite()
             && self.activation > self.margin.max(self.workspace_margin))
@@ -353,8 +376,22 @@ impl SafetyFilter {
     }
 }
 
+/// Without the `safety-filter` feature there is no solver: [`SafetyFilterConfig::validate`]
+/// rejects every filter, so this is reached only by a filter built around the check.
+#[cfg(not(feature = "safety-filter"))]
+fn solve_qp(
+    _a: &[f64; 3],
+    _cons: &[LinearConstraint],
+    _slack: Option<f64>,
+) -> Result<Option<[f64; 3]>> {
+    Err(EnvError::SafetyFilter {
+        reason: "silp-env was built without its `safety-filter` feature (clarabel)".into(),
+    })
+}
+
 /// Solves `min ½‖u − a‖² (+ ½ρ‖σ‖²)` s.t. `g_k·u (+ σ_k) ≥ h_k`, `|u| ≤ 1` (`σ ≥ 0`).
 /// `Ok(None)`: infeasible (only without slacks).
+#[cfg(feature = "safety-filter")]
 fn solve_qp(
     a: &[f64; 3],
     cons: &[LinearConstraint],

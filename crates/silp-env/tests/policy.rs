@@ -221,3 +221,55 @@ fn bad_observations_are_errors() {
     o[4] = f64::NAN;
     assert!(matches!(p.act(&o), Err(EnvError::InvalidState { .. })));
 }
+
+mod fuzz {
+    //! The actor loader on corrupted files: a named error or a policy whose actions are
+    //! finite and in bounds, never a panic.
+    use proptest::prelude::*;
+    use silp_env::NativePolicy;
+
+    fn valid_file() -> Vec<u8> {
+        super::to_file(
+            &super::random_actor(&[8, 4], true, 3),
+            &[("algo", "\"sac\""), ("hidden", "[8, 4]")],
+        )
+    }
+
+    fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
+        if let Ok(mut p) = NativePolicy::from_bytes(bytes, "fuzz.safetensors") {
+            if let Ok(out) = p.act(&[0.1; 15]) {
+                prop_assert!(out.iter().all(|a| a.is_finite() && a.abs() <= 1.0), "{out:?}");
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        #[test]
+        fn corrupted_actor_files_fail_cleanly(edits in prop::collection::vec((any::<usize>(), any::<u8>()), 1..8), cut in any::<usize>()) {
+            let mut bytes = valid_file();
+            for (at, b) in edits {
+                let i = at % bytes.len();
+                bytes[i] = b;
+            }
+            check(&bytes)?;
+            let keep = cut % (bytes.len() + 1);
+            check(&bytes[..keep])?;
+        }
+
+        #[test]
+        fn header_edits_fail_cleanly(at in 8usize..200, text in "[\\[\\]{}:,\"0-9a-zA-Z_. -]{0,12}") {
+            let mut bytes = valid_file();
+            let end = (at + text.len()).min(bytes.len());
+            let at = at.min(end);
+            bytes.splice(at..end, text.bytes());
+            check(&bytes)?;
+        }
+
+        #[test]
+        fn arbitrary_bytes_fail_cleanly(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
+            check(&bytes)?;
+        }
+    }
+}

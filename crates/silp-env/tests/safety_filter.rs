@@ -231,6 +231,17 @@ fn bad_settings_and_inputs_are_errors() {
         )
         .is_err());
     }
+    // A margin at or beyond the activation distance is reported as the margin's error.
+    let e = SafetyFilter::new(SafetyFilterConfig {
+        margin: 10.0,
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert!(
+        matches!(e, silp_env::EnvError::InvalidConfig { field: "safety margin", .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("activation distance"), "{e}");
     let arm = ArmCollision::new(&silp_kin::RobotModel::default()).unwrap();
     let f = SafetyFilter::default();
     let ob = silp_env::Aabb {

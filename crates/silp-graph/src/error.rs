@@ -117,6 +117,9 @@ pub enum GraphError {
         /// Why it is rejected.
         reason: &'static str,
     },
+    /// The caller's interrupt check asked a long computation to stop (Ctrl-C in Python).
+    #[error("interrupted")]
+    Interrupted,
     /// An environment error (collision shapes of the model).
     #[error(transparent)]
     Env(#[from] EnvError),

@@ -54,11 +54,11 @@ pub use hindsight::{choose_goal, GoalChoice, HindsightStrategy, STRATEGY_NAMES};
 pub use motion_check::{MotionChecker, DEFAULT_RESOLUTION};
 pub use planner::{
     plan_demos, plan_demos_batch, DemoSource, EpisodePlan, SilpPlanConfig, SilpPlanner,
-    EE_TOLERANCE,
+    EE_TOLERANCE, MAX_PLAN_STATES,
 };
 pub use prm::{
     prm_actions, PrmConfig, PrmOutcome, PrmPath, PrmPlanner, PrmQuery, PrmStats, MAX_PRM_EDGES,
-    MAX_PRM_K, MAX_PRM_SAMPLES, MIN_PRM_RESOLUTION,
+    MAX_PRM_K, MAX_PRM_SAMPLES, MIN_PRM_RESOLUTION, INTERRUPT_EVERY,
 };
 pub use relabel::{relabel_path, Relabelled, ACTION_TOL};
 pub use roadmap::{LazyStats, Roadmap, DEFAULT_D};

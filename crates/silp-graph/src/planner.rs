@@ -422,6 +422,18 @@ impl SilpPlanner {
         offsets: &[usize],
         reached: Option<&[bool]>,
     ) -> Result<(DemoBatch, Vec<EpisodePlan>)> {
+        self.plan_batch_interruptible(states, offsets, reached, &mut || false)
+    }
+
+    /// [`SilpPlanner::plan_batch`] that calls `interrupted` before each episode and returns
+    /// [`GraphError::Interrupted`] as soon as it answers `true`.
+    pub fn plan_batch_interruptible(
+        &self,
+        states: &[f64],
+        offsets: &[usize],
+        reached: Option<&[bool]>,
+        interrupted: &mut dyn FnMut() -> bool,
+    ) -> Result<(DemoBatch, Vec<EpisodePlan>)> {
         let rows = check_rows(states)?;
         if offsets.len() < 2 {
             return Err(GraphError::WrongLength {
@@ -456,12 +468,28 @@ impl SilpPlanner {
         let mut out = DemoBatch::new();
         let mut plans = Vec::with_capacity(n_eps);
         for e in 0..n_eps {
+            let len = offsets[e + 1] - offsets[e];
+            if len > MAX_PLAN_STATES {
+                return Err(GraphError::InvalidConfig {
+                    field: "states",
+                    value: format!("episode {e} with {len} rows"),
+                    reason: "an episode may have at most MAX_PLAN_STATES (10 000) states",
+                });
+            }
+        }
+        for e in 0..n_eps {
+            if interrupted() {
+                return Err(GraphError::Interrupted);
+            }
             let flag = reached.map(|r| r[e]);
             plans.push(self.plan_rows(states, offsets[e]..offsets[e + 1], e, flag, &mut out)?);
         }
         Ok((out, plans))
     }
 }
+
+/// The longest episode a batch may hold: its roadmap is `O(rows²)` (100 × the paper's T).
+pub const MAX_PLAN_STATES: usize = 10_000;
 
 fn check_rows(states: &[f64]) -> Result<usize> {
     if states.len() % STATE_DIM != 0 {

@@ -106,6 +106,9 @@ impl PrmConfig {
     }
 }
 
+/// Samples drawn between two interrupt checks of [`PrmPlanner::build_interruptible`].
+pub const INTERRUPT_EVERY: usize = 4096;
+
 /// Counts and timing of a roadmap build.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PrmStats {
@@ -215,13 +218,29 @@ impl PrmPlanner {
     /// joins each to its `cfg.k` nearest (joint-space Euclidean) by checked straight
     /// segments. `O(nodes²)` neighbour search (brute force; fine to a few thousand nodes).
     pub fn build(arm: &ArmCollision, obstacle: Aabb, cfg: &PrmConfig) -> Result<Self> {
+        Self::build_interruptible(arm, obstacle, cfg, &mut || false)
+    }
+
+    /// [`PrmPlanner::build`] that calls `interrupted` between units of work (every
+    /// [`INTERRUPT_EVERY`] samples, every node's neighbour search, every edge check) and
+    /// returns [`GraphError::Interrupted`] as soon as it answers `true`. A bounded build can
+    /// still take hours (10⁶ samples, 1e-4 rad edges); this is how a caller stops one.
+    pub fn build_interruptible(
+        arm: &ArmCollision,
+        obstacle: Aabb,
+        cfg: &PrmConfig,
+        interrupted: &mut dyn FnMut() -> bool,
+    ) -> Result<Self> {
         let t0 = Instant::now();
         cfg.validate()?;
         let checker = MotionChecker::new(arm.clone(), cfg.workspace, cfg.resolution)?;
         let lim = arm.robot().active_limits();
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let mut nodes = Vec::new();
-        for _ in 0..cfg.samples {
+        for i in 0..cfg.samples {
+            if i % INTERRUPT_EVERY == 0 && interrupted() {
+                return Err(GraphError::Interrupted);
+            }
             let q: [f64; 3] =
                 std::array::from_fn(|j| rng.random_range(lim[j].lower..=lim[j].upper));
             if checker.config_free(&q, &obstacle) {
@@ -231,6 +250,9 @@ impl PrmPlanner {
         let mut pairs: Vec<(usize, usize)> = Vec::with_capacity(nodes.len() * cfg.k);
         let mut scratch = Vec::new();
         for (i, q) in nodes.iter().enumerate() {
+            if interrupted() {
+                return Err(GraphError::Interrupted);
+            }
             k_nearest(&nodes, q, cfg.k, Some(i), &mut scratch);
             pairs.extend(scratch.iter().map(|&(_, j)| (i.min(j), i.max(j))));
         }
@@ -244,6 +266,9 @@ impl PrmPlanner {
         };
         let mut edges = Vec::with_capacity(pairs.len());
         for &(i, j) in &pairs {
+            if interrupted() {
+                return Err(GraphError::Interrupted);
+            }
             if checker.segment_free_counted(&nodes[i], &nodes[j], &obstacle, &mut stats.edge_checks)
             {
                 edges.push((i, j, joint_distance(&nodes[i], &nodes[j])));

@@ -138,6 +138,58 @@ fn batch_equals_episodes_planned_one_by_one() {
 }
 
 #[test]
+fn an_interrupted_batch_stops_before_the_next_episode() {
+    let robot = RobotModel::default();
+    let mut all = Vec::new();
+    let mut offsets = vec![0];
+    for s in 0..6 {
+        all.extend_from_slice(&random_episode(300 + s).0);
+        offsets.push(all.len() / STATE_DIM);
+    }
+    let planner = SilpPlanner::new(&robot, SilpPlanConfig::default()).unwrap();
+    // Asked once per episode: answering `true` at the fourth question stops after three.
+    let mut asked = 0;
+    let e = planner
+        .plan_batch_interruptible(&all, &offsets, None, &mut || {
+            asked += 1;
+            asked == 4
+        })
+        .unwrap_err();
+    assert!(matches!(e, GraphError::Interrupted), "{e}");
+    assert_eq!(asked, 4);
+    let mut never = 0;
+    let (batch, plans) = planner
+        .plan_batch_interruptible(&all, &offsets, None, &mut || {
+            never += 1;
+            false
+        })
+        .unwrap();
+    assert_eq!((never, plans.len()), (6, 6));
+    assert_eq!(batch, planner.plan_batch(&all, &offsets, None).unwrap().0);
+}
+
+#[test]
+fn episodes_longer_than_max_plan_states_are_rejected() {
+    use silp_graph::MAX_PLAN_STATES;
+    let robot = RobotModel::default();
+    let (ep, _) = random_episode(7);
+    let one = &ep[..STATE_DIM];
+    let long: Vec<f64> = one.repeat(MAX_PLAN_STATES + 1);
+    let planner = SilpPlanner::new(&robot, SilpPlanConfig::default()).unwrap();
+    let e = planner
+        .plan_batch(&long, &[0, MAX_PLAN_STATES + 1], None)
+        .unwrap_err();
+    assert!(
+        matches!(e, GraphError::InvalidConfig { field: "states", .. }),
+        "{e}"
+    );
+    let (_, plans) = planner
+        .plan_batch(&long[..MAX_PLAN_STATES * STATE_DIM], &[0, MAX_PLAN_STATES], None)
+        .unwrap();
+    assert_eq!(plans[0].states, MAX_PLAN_STATES);
+}
+
+#[test]
 fn plan_to_a_chosen_goal_node() {
     let robot = RobotModel::default();
     let (ep, _) = random_episode(3);

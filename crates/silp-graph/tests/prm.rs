@@ -181,6 +181,38 @@ fn prm_query_outcomes_and_errors() {
     }
 }
 
+#[test]
+fn an_interrupted_build_stops_and_an_uninterrupted_one_is_unchanged() {
+    let (arm, eps) = task2_episodes(1, 5);
+    let cfg = PrmConfig {
+        samples: 3 * silp_graph::INTERRUPT_EVERY,
+        ..PrmConfig::default()
+    };
+    // Stops at the first `true`, wherever the build is (sampling, neighbours, edges).
+    for stop_at in [1, 2, 3, 50, 500] {
+        let mut asked = 0;
+        let e = PrmPlanner::build_interruptible(&arm, eps[0].obstacle, &cfg, &mut || {
+            asked += 1;
+            asked == stop_at
+        })
+        .unwrap_err();
+        assert!(matches!(e, GraphError::Interrupted), "{e}");
+        assert_eq!(asked, stop_at);
+    }
+    let mut asked = 0;
+    let prm = PrmPlanner::build_interruptible(&arm, eps[0].obstacle, &cfg, &mut || {
+        asked += 1;
+        false
+    })
+    .unwrap();
+    let plain = PrmPlanner::build(&arm, eps[0].obstacle, &cfg).unwrap();
+    assert_eq!(prm.nodes(), plain.nodes());
+    assert_eq!(prm.stats().edges, plain.stats().edges);
+    // 3 sampling checks, one per node, one per candidate edge.
+    let st = prm.stats();
+    assert_eq!(asked, 3 + st.nodes + st.candidate_edges);
+}
+
 /// Every size argument is checked against its bound before anything is allocated: named
 /// errors at the bound + 1 and at the largest values, none at the bound.
 #[test]

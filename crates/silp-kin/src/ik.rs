@@ -33,6 +33,10 @@ pub fn wrap_angle(a: f64) -> f64 {
     w
 }
 
+/// Rounding tolerated in the elbow's cosine at the edge of the reach (a straight arm's FK
+/// round trip lands ~1e-16 past ±1).
+const C3_ROUNDING: f64 = 1e-12;
+
 /// Shifts each angle by a multiple of 2π into its limits; `None` if one cannot be.
 fn within_limits(q: [f64; 3], limits: &[crate::model::JointLimit; 3]) -> Option<[f64; 3]> {
     let mut out = q;
@@ -66,9 +70,12 @@ impl RobotModel {
             let j1 = wrap_angle(p[1].atan2(p[0]) - (-g.d4).atan2(x));
             let u = x + g.d5;
             let c3 = (u * u + v * v - g.a2 * g.a2 - g.a3 * g.a3) / (2.0 * g.a2 * g.a3);
-            if !(-1.0..=1.0).contains(&c3) {
+            // A straight (or fully folded) elbow gives |c3| = 1 up to rounding: accept that
+            // rounding, and nothing beyond it, as the boundary of the reach.
+            if !(-1.0 - C3_ROUNDING..=1.0 + C3_ROUNDING).contains(&c3) {
                 continue;
             }
+            let c3 = c3.clamp(-1.0, 1.0);
             for elbow_sign in [1.0, -1.0] {
                 let j3 = elbow_sign * c3.acos();
                 let (s3, c3v) = j3.sin_cos();

@@ -35,6 +35,31 @@ fn every_branch_round_trips_and_contains_the_original() {
 }
 
 #[test]
+fn the_straight_arm_round_trips() {
+    // Elbow straight (j3 = 0): the TCP lies exactly on the edge of the reach.
+    let robot = RobotModel::default();
+    for (j1, j2) in [(0.0, 0.0), (0.7, -0.4), (-1.1, -1.2), (3.3, -2.6)] {
+        let active = [j1, j2, 0.0];
+        let p = robot.tcp_position(&active);
+        let sols = robot.ik_gripper_down(&p).unwrap();
+        let found = sols.iter().find(|s| {
+            s.joints
+                .iter()
+                .zip(active.iter())
+                .all(|(a, b)| silp_kin::wrap_angle(a - b).abs() < 1e-6)
+        });
+        let s = found.unwrap_or_else(|| panic!("{active:?} not among {sols:?}"));
+        let q = robot.tcp_position(&s.joints);
+        assert!((0..3).all(|k| (q[k] - p[k]).abs() < 1e-9), "{q:?} vs {p:?}");
+    }
+    // A millimetre beyond the straight arm is out of reach.
+    let p = robot.tcp_position(&[0.0, 0.0, 0.0]);
+    let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    let beyond = [p[0] * (r + 1e-3) / r, p[1] * (r + 1e-3) / r, p[2]];
+    assert!(robot.ik_gripper_down(&beyond).unwrap().is_empty());
+}
+
+#[test]
 fn unreachable_points_have_no_solution() {
     let robot = RobotModel::default();
     assert!(robot.ik_gripper_down(&[2.0, 0.0, 0.3]).unwrap().is_empty());

@@ -89,3 +89,49 @@ fn tool_length_setting_moves_tcp_and_stretches_gripper() {
     assert!(RobotModel::default().with_tool_length(-1.0).is_err());
     assert!(RobotModel::default().with_tool_length(f64::NAN).is_err());
 }
+
+mod fuzz {
+    //! The URDF loader on mutated copies of the embedded model and on arbitrary text: an
+    //! error or a model whose kinematics are finite, never a panic.
+    use proptest::prelude::*;
+    use silp_kin::{RobotModel, UR5E_URDF};
+
+    /// Replacement tokens that stress the number and attribute parsers.
+    const TOKENS: &[&str] = &[
+        "nan", "inf", "-inf", "1e999", "-0", "", "\"", "<", "/>", "0 0", "1 2 3 4", "é", "\u{0}",
+        "<link name=\"tcp\"/>", "<joint", "revolute", "fixed", "continuous",
+    ];
+
+    fn mutate(text: &str, edits: &[(usize, usize, usize)]) -> String {
+        let mut s = text.to_string();
+        for &(at, len, token) in edits {
+            let start = s.floor_char_boundary(at % (s.len() + 1));
+            let end = s.floor_char_boundary((start + len % 40).min(s.len()));
+            s.replace_range(start..end, TOKENS[token % TOKENS.len()]);
+        }
+        s
+    }
+
+    fn check(model: Result<RobotModel, silp_kin::KinError>) -> Result<(), TestCaseError> {
+        if let Ok(robot) = model {
+            for q in [[0.0; 3], [0.3, -1.2, 0.8]] {
+                let p = robot.tcp_position(&q);
+                prop_assert!(p.iter().all(|v| v.is_finite()), "{p:?}");
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        #[test]
+        fn mutated_urdfs_load_or_fail_cleanly(edits in prop::collection::vec((0usize..20_000, 0usize..40, 0usize..64), 1..6)) {
+            check(RobotModel::from_urdf_str(&mutate(UR5E_URDF, &edits), "fuzz.urdf"))?;
+        }
+
+        #[test]
+        fn arbitrary_text_loads_or_fails_cleanly(text in "(?s).{0,400}") {
+            check(RobotModel::from_urdf_str(&text, "fuzz.urdf"))?;
+        }
+    }
+}

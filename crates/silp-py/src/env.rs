@@ -186,13 +186,13 @@ impl Env {
     fn new(
         py: Python<'_>,
         task: Option<&Bound<'_, PyAny>>,
-        seed: u64,
-        max_steps: u32,
+        #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
+        #[pyo3(from_py_with = crate::ints::max_steps)] max_steps: u32,
         success_radius: Option<f64>,
         action_mode: &str,
         tool_length: Option<f64>,
         urdf: Option<std::path::PathBuf>,
-        recovery_tries: u32,
+        #[pyo3(from_py_with = crate::ints::recovery_tries)] recovery_tries: u32,
         scenario: &str,
         safety_filter: bool,
         safety_margin: f64,
@@ -226,7 +226,7 @@ impl Env {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        #[pyo3(from_py_with = crate::ints::opt_seed)] seed: Option<u64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.inner.reset(seed).map_err(env_err)?;
         Ok(PyArray1::from_slice(py, &self.inner.observation()))

@@ -15,6 +15,7 @@ use silp_kin::{RobotModel, STATE_DIM};
 
 use crate::arrays::{as_f64, rows};
 use crate::errors::{graph_err, shape_err, silp_err};
+use crate::signals::SignalCheck;
 
 fn default_robot() -> &'static RobotModel {
     static ROBOT: OnceLock<RobotModel> = OnceLock::new();
@@ -69,9 +70,9 @@ pub fn plan_demos_batch<'py>(
     check_edges: bool,
     edge_resolution: f64,
     success_radius: Option<f64>,
-    seed: u64,
+    #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
     finish_radius: f64,
-    finish_max_actions: usize,
+    #[pyo3(from_py_with = crate::ints::finish_max_actions)] finish_max_actions: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let strategy: HindsightStrategy = strategy.parse().map_err(graph_err)?;
     let s = as_f64(states, "states")?;
@@ -113,9 +114,14 @@ pub fn plan_demos_batch<'py>(
         ..SilpPlanConfig::default()
     };
     let planner = SilpPlanner::new(default_robot(), cfg).map_err(graph_err)?;
+    let mut signals = SignalCheck::new();
     let (batch, plans) = py
-        .detach(|| planner.plan_batch(flat, &off, reached_v.as_deref()))
-        .map_err(graph_err)?;
+        .detach(|| {
+            planner.plan_batch_interruptible(flat, &off, reached_v.as_deref(), &mut || {
+                signals.interrupted()
+            })
+        })
+        .map_err(|e| signals.error(e))?;
     let n = batch.len();
     let out = PyDict::new(py);
     out.set_item(
@@ -195,10 +201,10 @@ pub fn prm_plan<'py>(
     start_joints: &Bound<'py, PyAny>,
     obstacle: &Bound<'py, PyAny>,
     goal: &Bound<'py, PyAny>,
-    samples: usize,
-    k: usize,
+    #[pyo3(from_py_with = crate::ints::samples)] samples: usize,
+    #[pyo3(from_py_with = crate::ints::k)] k: usize,
     resolution: f64,
-    seed: u64,
+    #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ep = crate::env::parse_episode(start_joints, obstacle, goal)?;
     let arm = default_arm()?;
@@ -209,13 +215,16 @@ pub fn prm_plan<'py>(
         seed,
         ..PrmConfig::default()
     };
+    let mut signals = SignalCheck::new();
     let (stats, q) = py
         .detach(|| -> silp_graph::Result<_> {
-            let prm = PrmPlanner::build(arm, ep.obstacle, &cfg)?;
+            let prm = PrmPlanner::build_interruptible(arm, ep.obstacle, &cfg, &mut || {
+                signals.interrupted()
+            })?;
             let q = prm.query(&ep.start_joints, &ep.goal)?;
             Ok((*prm.stats(), q))
         })
-        .map_err(graph_err)?;
+        .map_err(|e| signals.error(e))?;
     let d = PyDict::new(py);
     let (name, waypoints, cost) = match &q.outcome {
         PrmOutcome::Found(p) => ("found", p.waypoints.clone(), p.cost),

@@ -77,6 +77,9 @@ impl Robot {
     }
 
     /// Six joint angles for active joints with the gripper down: (3,) -> (6,), (N, 3) -> (N, 6).
+    ///
+    /// Raises:
+    ///     ShapeError: not (3,) or (N, 3).  NonFiniteError: NaN or inf in `joints`.
     fn full_joints<'py>(
         &self,
         py: Python<'py>,
@@ -84,6 +87,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyAny>> {
         let a = as_f64(joints, "joints")?;
         let (n, b, s) = rows(&a, "joints", 3)?;
+        check_finite("joints", s, 3)?;
         let out: Vec<f64> = s
             .chunks_exact(3)
             .flat_map(|j| full_joints(&to_3(j)))

@@ -8,9 +8,11 @@ mod arrays;
 mod env;
 mod errors;
 mod graph;
+mod ints;
 mod kin;
 mod mcap;
 mod policy;
+mod signals;
 mod vec_env;
 
 use pyo3::prelude::*;
@@ -26,6 +28,15 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STATE_DIM", silp_kin::STATE_DIM)?;
     m.add("ACTION_SCALE", silp_kin::ACTION_SCALE)?;
     m.add("DEFAULT_SUCCESS_RADIUS", silp_env::DEFAULT_SUCCESS_RADIUS)?;
+    // Upper bounds of the size arguments (each documented where it is defined).
+    m.add("MAX_NUM_ENVS", silp_env::MAX_NUM_ENVS)?;
+    m.add("MAX_EPISODE_STEPS", silp_env::MAX_EPISODE_STEPS)?;
+    m.add("MAX_RECOVERY_TRIES", silp_env::MAX_RECOVERY_TRIES)?;
+    m.add("MAX_ROLLOUT_EPISODES", silp_env::mcap_log::MAX_ROLLOUT_EPISODES)?;
+    m.add("MAX_PRM_SAMPLES", silp_graph::MAX_PRM_SAMPLES)?;
+    m.add("MAX_PRM_K", silp_graph::MAX_PRM_K)?;
+    m.add("MAX_PRM_EDGES", silp_graph::MAX_PRM_EDGES)?;
+    m.add("MAX_PLAN_STATES", silp_graph::MAX_PLAN_STATES)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(split_seed, m)?)?;
     m.add_function(wrap_pyfunction!(mcap::record_mcap, m)?)?;
@@ -36,6 +47,9 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
 /// Per-env seed derived from a base seed (SplitMix64), as `VecEnv` uses.
 #[pyfunction]
-fn split_seed(seed: u64, index: u64) -> u64 {
+fn split_seed(
+    #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
+    #[pyo3(from_py_with = crate::ints::index)] index: u64,
+) -> u64 {
     silp_env::split_seed(seed, index)
 }

@@ -39,26 +39,27 @@ pub fn record_mcap<'py>(
     path: std::path::PathBuf,
     policy: &Bound<'py, PyAny>,
     task: Option<&Bound<'py, PyAny>>,
-    episodes: usize,
-    seed: u64,
-    max_steps: u32,
+    #[pyo3(from_py_with = crate::ints::episodes)] episodes: u64,
+    #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
+    #[pyo3(from_py_with = crate::ints::max_steps)] max_steps: u32,
     success_radius: Option<f64>,
     scenario: &str,
     safety_filter: bool,
     safety_margin: f64,
-    draws: Option<Vec<u64>>,
+    #[pyo3(from_py_with = crate::ints::opt_draws)] draws: Option<Vec<u64>>,
     workspace_exit: &str,
     collision_handling: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    silp_env::mcap_log::check_rollout_episodes(episodes).map_err(env_err)?;
     let draws = match draws {
-        Some(d) if d.len() != episodes => {
+        Some(d) if d.len() as u64 != episodes => {
             return Err(silp_err(
                 "InvalidInputError",
                 format!("episodes is {episodes} but draws lists {} draws", d.len()),
             ))
         }
         Some(d) => d,
-        None => (0..episodes as u64).collect(),
+        None => (0..episodes).collect(),
     };
     if !policy.is_callable() {
         return Err(silp_err(

@@ -103,14 +103,14 @@ impl VecEnv {
     fn new(
         py: Python<'_>,
         task: Option<&Bound<'_, PyAny>>,
-        num_envs: usize,
-        seed: u64,
-        max_steps: u32,
+        #[pyo3(from_py_with = crate::ints::num_envs)] num_envs: usize,
+        #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
+        #[pyo3(from_py_with = crate::ints::max_steps)] max_steps: u32,
         success_radius: Option<f64>,
         action_mode: &str,
         tool_length: Option<f64>,
         urdf: Option<std::path::PathBuf>,
-        recovery_tries: u32,
+        #[pyo3(from_py_with = crate::ints::recovery_tries)] recovery_tries: u32,
         scenario: &str,
         safety_filter: bool,
         safety_margin: f64,
@@ -218,7 +218,7 @@ impl VecEnv {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        #[pyo3(from_py_with = crate::ints::opt_seed)] seed: Option<u64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let obs = self.obs.bind(py).clone();
         {
@@ -239,7 +239,7 @@ impl VecEnv {
     fn reset_seeds<'py>(
         &mut self,
         py: Python<'py>,
-        seeds: Vec<u64>,
+        #[pyo3(from_py_with = crate::ints::seeds)] seeds: Vec<u64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.inner.len();
         if seeds.len() != n {
@@ -260,7 +260,7 @@ impl VecEnv {
     fn reset_to<'py>(
         &mut self,
         py: Python<'py>,
-        index: usize,
+        #[pyo3(from_py_with = crate::ints::env_index)] index: usize,
         start_joints: &Bound<'py, PyAny>,
         obstacle: &Bound<'py, PyAny>,
         goal: &Bound<'py, PyAny>,

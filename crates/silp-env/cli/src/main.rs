@@ -283,8 +283,9 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     };
     let mut env = ReachEnv::new(cfg, args.seed).context("building the environment")?;
     let mut rng = policy_rng(args.seed, POLICY_STREAM);
+    // Every setting is checked before the output file is touched.
+    silp_env::mcap_log::check_rollout_episodes(args.episodes)?;
     if matches!(args.policy, Policy::Prm) {
-        // Every setting is checked before the output file is touched.
         PrmConfig {
             samples: usize::try_from(args.prm_samples)?,
             k: args.prm_k,
