@@ -10,7 +10,7 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q "maturin>=1.9.4,<2" "numpy>=1.24" "gymnasium>=1.1" "pytest>=8" "hypothesis>=6" "mcap>=1.2" "mypy>=1.10" \
+.venv/bin/python -m pip install -q "maturin>=1.9.4,<2" "numpy>=1.24" "gymnasium>=1.1" "pytest>=8" "hypothesis>=6" "mcap>=1.2" "mypy>=1.10" "moviepy>=2.1" \
   "torch>=2.4" "stable-baselines3>=2.3" "safetensors>=0.4" "tyro>=0.8" "matplotlib>=3.7" "tensorboard>=2.14" "tqdm>=4.60" "threadpoolctl>=3.1" "ray>=2.9"
 # maturin needs VIRTUAL_ENV to install into .venv
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --release -q

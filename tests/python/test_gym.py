@@ -103,6 +103,47 @@ def test_stable_baselines3_make_vec_env_and_its_rgb_render():
     venv.close()
 
 
+def video_frames(path):
+    """(frame count, (width, height)) of a video file, decoded by moviepy's ffmpeg reader."""
+    from moviepy import VideoFileClip
+
+    with VideoFileClip(str(path)) as clip:
+        return sum(1 for _ in clip.iter_frames()), tuple(clip.size)
+
+
+def test_gymnasium_record_video_writes_every_frame_of_an_episode(tmp_path):
+    from gymnasium.wrappers import RecordVideo
+
+    env = RecordVideo(gym.make("silp/Reach-Task2-v0", render_mode="rgb_array", max_steps=12), str(tmp_path / "videos"), name_prefix="silp")
+    env.reset(seed=3)
+    steps, done = 0, False
+    while not done:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        steps += 1
+        done = term or trunc
+    env.close()
+    (video,) = (tmp_path / "videos").glob("silp-episode-0.mp4")
+    frames, size = video_frames(video)
+    assert size == (320, 240)
+    assert frames == steps + 1, (frames, steps)  # the reset frame and one per step
+
+
+def test_stable_baselines3_vec_video_recorder(tmp_path):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    venv = make_vec_env("silp/Reach-Task1-v0", n_envs=2, seed=0)
+    venv = VecVideoRecorder(venv, str(tmp_path / "videos"), record_video_trigger=lambda step: step == 0, video_length=15, name_prefix="sb3")
+    venv.reset()
+    for _ in range(20):
+        venv.step(np.zeros((2, 3), np.float32))
+    venv.close()
+    (video,) = (tmp_path / "videos").glob("sb3-step-0-to-step-15.mp4")
+    frames, size = video_frames(video)
+    assert frames >= 15
+    assert size == (320, 480)  # SB3 tiles the two envs' 320×240 frames, one above the other
+
+
 def test_stable_baselines3_her_replay_buffer_runs_unchanged():
     sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is installed by scripts/setup.sh")
     env = gym.make("silp/Reach-Task2-v0", max_steps=20)
