@@ -68,9 +68,8 @@ class Agent:
                 "--matmul-precision bf16 on a CPU without native bfloat16 (no AVX512-BF16/AMX): torch emulates "
                 "the products, so an update runs many times slower than fp32 (the default)", RuntimeWarning, stacklevel=2)
         self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta, bf16=bf16).to(device)
-        reward_model = (cfg.gamma, cfg.success_radius) if cfg.critic_reward_model else None
         self.critics = nn.ModuleList([
-            Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.critic_model_features, cfg.goal_delta, reward_model, bf16)
+            Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.goal_delta, bf16)
             for _ in range(2 if self.sac else 1)
         ]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
@@ -121,17 +120,14 @@ class Agent:
     @torch.no_grad()
     def td_target(self, b: TensorBatch, alpha: torch.Tensor) -> torch.Tensor:
         """The critics' regression target ``r + gamma^k (1 - done) Q'(s', a')`` (soft, with
-        ``-alpha log pi(a'|s')``, for SAC), capped at ``cfg.q_target_max`` when it is set."""
+        ``-alpha log pi(a'|s')``, for SAC)."""
         if self.sac:
             a2, logp2, _ = self.actor.sample(b.next_obs)
             q_next = self.q_min(self.critics_target, b.next_obs, a2) - alpha * logp2
         else:
             assert self.actor_target is not None
             q_next = self.critics_target[0](b.next_obs, self.actor_target(b.next_obs))
-        y = b.rew + torch.pow(self.cfg.gamma, b.steps) * (1.0 - b.done) * q_next
-        if self.cfg.q_target_max is not None:
-            y = y.clamp(max=self.cfg.q_target_max)
-        return y
+        return b.rew + torch.pow(self.cfg.gamma, b.steps) * (1.0 - b.done) * q_next
 
     def update(self, batch: Batch, n_demo: int = 0) -> dict[str, float]:
         """One gradient step on ``batch``; its last ``n_demo`` rows are demonstrations."""

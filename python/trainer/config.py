@@ -30,10 +30,10 @@ SELECT_BY = ("success", "clean_success")
 
 LEGACY = {
     "obs_norm": False, "n_step": 1, "q_filter": True, "goal_delta": False,
-    "critic_layer_norm": False, "critic_model_features": False, "critic_reward_model": False,
+    "critic_layer_norm": False,
     "silp_finish_radius": 0.0, "matmul_precision": "fp32", "q_filter_return": "off", "stay_fraction": 0.0,
-    "eval_reachable_only": False, "target_entropy": -3.0, "q_target_max": None,
-    "greedy_episodes": 0, "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True, "prm_demos_seed": None,
+    "eval_reachable_only": False, "target_entropy": -3.0,
+    "workspace_exit": "collision", "eval_success_radius": None, "prm_demos": 0, "prm_demos_from": "start", "prm_demos_filter": True,
     "actor_ema": [], "export_ema": False, "validation_episodes": 0, "validation_seed": 54321,
     "select_by": "success", "collision_handling": "in-step", "obstacle_region": "wide",
     "random_actions": "uniform",
@@ -43,11 +43,17 @@ checkpoint without one of them was written by a run that behaved so (``goal_delt
 by default now, but runs from before it existed had no such input)."""
 
 
+REMOVED = {"q_target_max": None, "critic_model_features": False, "critic_reward_model": False, "greedy_episodes": 0, "prm_demos_seed": None}
+"""Options that were measured, lost, and were deleted (docs/DESIGN.md, "Options measured and
+removed"), with the value that means "off": a ``config.json`` holding one at that value loads
+(the setting did nothing); one that used it names it in a ``ConfigError``."""
+
+
 def with_legacy(settings: dict) -> dict:
     """``settings`` (a loaded ``config.json`` or checkpoint identity) completed with the
-    :data:`LEGACY` value of every setting it lacks. Task 1 has one obstacle region, so its
-    old runs read as ``obstacle_region="authors"``."""
-    out = {**LEGACY, **settings}
+    :data:`LEGACY` value of every setting it lacks, without the :data:`REMOVED` ones. Task 1
+    has one obstacle region, so its old runs read as ``obstacle_region="authors"``."""
+    out = {**LEGACY, **{k: v for k, v in settings.items() if k not in REMOVED}}
     if "obstacle_region" not in settings and out.get("task") == 1:
         out["obstacle_region"] = "authors"
     return out
@@ -96,7 +102,7 @@ def split_preset(argv: list[str]) -> tuple[str | None, list[str]]:
 def manual_supported(cfg: "TrainConfig") -> bool:
     """Whether a hand-written update implements ``cfg``'s: SAC (trainer/manual_sac.py) or
     DDPG (trainer/manual_ddpg.py) with plain MLP critics."""
-    return not (cfg.critic_layer_norm or cfg.critic_model_features or cfg.critic_reward_model)
+    return not cfg.critic_layer_norm
 
 
 class ConfigError(ValueError):
@@ -206,12 +212,6 @@ class TrainConfig:
     usual choice (Haarnoja et al. 2018b) and the default; lower asks for a narrower policy
     (about ``exp(target/3 - 1.42)`` pre-tanh std per joint), so that the deterministic
     action evaluation uses has to do what the exploration noise did (ours)."""
-    q_target_max: float | None = None
-    """Cap on the critics' TD targets: the largest return the task's reward allows. With
-    the paper's reward that is 1 (the +1 of the step into the goal ball ends the episode;
-    every other reward is <= 0), so ``--q-target-max 1`` only removes overestimates, as
-    HER's clipping of targets to ``[-1/(1-gamma), 0]`` does (Andrychowicz et al. 2017,
-    App. A). None (default, the paper): no cap (ours)."""
     obs_norm: bool = False
     """Normalise observations by their running mean/std (HER baselines' normaliser, std floor
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
@@ -225,22 +225,10 @@ class TrainConfig:
     critic_layer_norm: bool = False
     """LayerNorm before each ReLU of the critics (ours; the paper's critics have none). The
     actor is unchanged, so exported policies keep their format."""
-    critic_model_features: bool = False
-    """Give the critics f_s's predicted end-effector ee' and ee' - g as extra inputs
-    (trainer/model_features.py; ours). Needs raw observations: not with obs_norm."""
-    critic_reward_model: bool = False
-    """Write each critic as ``Q = r^ + gamma (1 - d^) c + d^ e`` with the reward r^ and goal
-    flag d^ that f_s predicts for the step and (c, e) the MLP's two outputs
-    (trainer/networks.py, Critic; ours). Needs raw observations: not with obs_norm."""
     stay_fraction: float = 0.0
     """Add the zero-action row ``(s, 0, r(s), s)`` (f_s(s, 0) = s, no collision check needed)
     for this fraction of each episode's visited states to the replay buffer
     (trainer/stay_rows.py; ours). 0 is off. One-step targets only (n_step 1)."""
-    greedy_episodes: int = 0
-    """After the random phase, the last this many of each epoch's episodes run the
-    deterministic policy (the one evaluation uses) instead of the exploring one, so the
-    states it comes to rest in enter the replay buffer and the actor and critics train
-    there (ours). 0 (default, the paper): every episode explores."""
     update_impl: str = "auto"
     """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py and
     manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
@@ -293,11 +281,6 @@ class TrainConfig:
     """Where a PRM demo starts: ``start``, the episode's start configuration, ``final``, the
     last state the episode visited (where its policy stopped short of the goal), or
     ``both`` (two demos per missed episode)."""
-    prm_demos_seed: int | None = None
-    """Roadmap seed of every PRM demo plan: None (default), a fresh roadmap per plan (seeded
-    by epoch, episode and start); an int, the same sampled configurations for every plan, so
-    that nearby states of similar episodes are sent the same way round the box and the
-    demos do not average two detours into a stall (ours)."""
     prm_demos_filter: bool = True
     """Q-filter the PRM rows like every other demo row (default). Off
     (``--no-prm-demos-filter``): every PRM row is cloned, as if its known return beat every
@@ -441,8 +424,6 @@ class TrainConfig:
             raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
         if self.q_filter_return not in FILTER_RETURNS:
             raise ConfigError(f"unknown q_filter_return {self.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
-        if self.q_target_max is not None and not math.isfinite(self.q_target_max):
-            raise ConfigError(f"q_target_max must be finite (or None, no cap), got {self.q_target_max}")
         if not math.isfinite(self.target_entropy):
             raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
         if self.workspace_exit not in WORKSPACE_EXITS:
@@ -460,7 +441,7 @@ class TrainConfig:
         if self.update_impl not in UPDATE_IMPLS:
             raise ConfigError(f"unknown update_impl {self.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
         if self.update_impl == "manual" and not manual_supported(self):
-            raise ConfigError("update_impl manual covers plain critics only (no critic_layer_norm, critic_model_features, critic_reward_model)")
+            raise ConfigError("update_impl manual covers plain critics only (no critic_layer_norm)")
         if self.gemm not in GEMM_BACKENDS:
             raise ConfigError(f"unknown gemm {self.gemm!r}; valid: {', '.join(GEMM_BACKENDS)}")
         if self.matmul_precision not in PRECISIONS:
@@ -479,10 +460,6 @@ class TrainConfig:
             raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.prm_demos}")
         if self.prm_demos_from not in PRM_STARTS:
             raise ConfigError(f"unknown prm_demos_from {self.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
-        if self.prm_demos_seed is not None and not self.prm_demos:
-            raise ConfigError("prm_demos_seed (--prm-demos-seed) needs PRM demos: set --prm-demos N (samples)")
-        if self.prm_demos_seed is not None and self.prm_demos_seed < 0:
-            raise ConfigError(f"prm_demos_seed must be >= 0 (a roadmap seed), got {self.prm_demos_seed}")
         if not self.prm_demos_filter and not self.prm_demos:
             raise ConfigError("prm_demos_filter off (--no-prm-demos-filter) needs PRM demos: set --prm-demos N (samples)")
         if self.prm_demos and self.method != "silp":
@@ -495,8 +472,6 @@ class TrainConfig:
             raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.demo_batch}")
         if self.method == "bc" and not self.bc_policies:
             raise ConfigError("method bc needs --bc-policies (actor .safetensors files of trained runs)")
-        if not 0 <= self.greedy_episodes <= self.episodes_per_epoch:
-            raise ConfigError(f"greedy_episodes must be in [0, episodes_per_epoch = {self.episodes_per_epoch}], got {self.greedy_episodes}")
         if not (math.isfinite(self.stay_fraction) and 0 <= self.stay_fraction <= 1):
             raise ConfigError(f"stay_fraction must be in [0, 1], got {self.stay_fraction}")
         if self.stay_fraction > 0 and self.n_step > 1:
@@ -509,8 +484,6 @@ class TrainConfig:
             raise ConfigError("n_step > 1 does not combine with method her (relabelled rewards are one-step)")
         if self.goal_delta and self.obs_norm:
             raise ConfigError("goal_delta (on by default) computes g - ee on raw observations; pass --no-goal-delta with --obs-norm")
-        if (self.critic_model_features or self.critic_reward_model) and self.obs_norm:
-            raise ConfigError("critic_model_features and critic_reward_model compute f_s on raw observations; they do not combine with obs_norm")
         if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
             raise ConfigError("gamma must be in (0, 1) and tau in (0, 1]")
         bad_rates = [r for r in self.actor_ema if not 0 < r <= 1]  # NaN fails the test too
@@ -548,6 +521,12 @@ class TrainConfig:
             raise ConfigError(f"config is not valid JSON: {e}") from None
         if not isinstance(loaded, dict):
             raise ConfigError(f"config must be a JSON object of settings, got {type(loaded).__name__}")
+        used = sorted(k for k, off in REMOVED.items() if k in loaded and loaded[k] != off)
+        if used:
+            raise ConfigError(
+                f"config uses {', '.join(used)}, removed from the trainer after it was measured (docs/DESIGN.md); "
+                "check out the commit in the run's environment.json to rerun it"
+            )
         d = with_legacy(loaded)
         known = {f.name for f in dataclasses.fields(TrainConfig)}
         unknown = sorted(set(d) - known)

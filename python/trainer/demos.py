@@ -92,8 +92,7 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
 class PrmDemos:
     """Demos from the PRM baseline for the episodes a policy did not finish (``cfg.prm_demos``
     samples; ours, not the paper's). Episode ``i`` of a batch is planned by
-    ``silp.prm_plan(joints, obstacle, goal, samples, seed=split_seed(seed + j, i))`` (or
-    ``seed=cfg.prm_demos_seed``, one roadmap for all) from its
+    ``silp.prm_plan(joints, obstacle, goal, samples, seed=split_seed(seed + j, i))`` from its
     start state and/or its last visited state (``cfg.prm_demos_from``; j counts the plans of
     the episode), and each path is stepped through an env reset to the same episode
     (``Env.reset_to``), so every row is a real transition with the env's reward. A path is kept only if it reaches the goal
@@ -119,7 +118,7 @@ class PrmDemos:
             starts = [0] if where == "start" else [int(e.length[i])] if where == "final" else [0, int(e.length[i])]
             for j, t in enumerate(starts):
                 s0 = e.visited[t, i]
-                roadmap = silp.split_seed(seed + j, int(i)) if self.cfg.prm_demos_seed is None else self.cfg.prm_demos_seed
+                roadmap = silp.split_seed(seed + j, int(i))
                 plan = silp.prm_plan(s0[JOINTS], s0[OBSTACLE], s0[GOAL], samples=self.cfg.prm_demos, seed=roadmap)
                 if plan["outcome"] != "found":
                     continue

@@ -56,8 +56,6 @@ class ManualDDPG:
         g = self.gemm
         a2 = torch.tanh(g.linear(forward(self.target_body, x2, relu_last=True, gemm=g), actor_t.mu.weight, actor_t.mu.bias))
         y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * self.q(self.target, x2, a2)
-        if cfg.q_target_max is not None:
-            y = y.clamp(max=cfg.q_target_max)
 
         # critic: mean((Q - y)^2)
         tape = Tape()

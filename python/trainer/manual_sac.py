@@ -20,8 +20,8 @@ whose gradient it gets. The products run on the BLAS ``TrainConfig.gemm`` picks
 (trainer/gemm.py). ``BF16Linear`` layers run their backward GEMMs
 in bfloat16 too, as autograd does through their casts.
 
-Covers SAC with plain MLP critics (no ``critic_layer_norm``, ``critic_model_features`` or
-``critic_reward_model``); ``config.manual_supported`` says whether a config is covered.
+Covers SAC with plain MLP critics (no ``critic_layer_norm``); ``config.manual_supported``
+says whether a config is covered.
 """
 
 from __future__ import annotations
@@ -278,8 +278,6 @@ class ManualSAC:
         # TD target (Agent.td_target)
         t1, t2 = self.q(self.targets, x2, a2)
         y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(t1, t2) - alpha * logp2)
-        if cfg.q_target_max is not None:
-            y = y.clamp(max=cfg.q_target_max)
 
         # critics: sum over the two of mean((Q - y)^2)
         tapes = [Tape(), Tape()]

@@ -9,7 +9,6 @@ from torch import nn
 
 from silp.obs import EE, GOAL
 
-from trainer.model_features import FEATURES, ModelFeatures, predicted_reward
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 
@@ -108,40 +107,15 @@ class Actor(nn.Module):
 
 
 class Critic(nn.Module):
-    """Q(s, a); SAC uses two (clipped double Q), DDPG one. With ``model_features`` the
-    input also holds f_s's predicted end-effector and its offset to the goal
-    (trainer/model_features.py).
-
-    With ``reward_model = (gamma, err)`` the MLP has two outputs ``(c, e)`` and
-    ``Q(s, a) = r^ + gamma (1 - d^) c + d^ e``, where ``(r^, d^)`` is the reward and goal
-    flag that f_s predicts for the step (:func:`predicted_reward`). Any Q can be written so
-    (``c`` and ``e`` are free functions of (s, a)), so the critic can still fit the TD
-    targets exactly; what changes is the start: the known +1 of a step into the goal ball
-    and the gradient of ``-|ee' - g|`` are there before any learning, instead of having to
-    be inferred from a few terminal rows. ``c`` is the value of what follows a step that
-    stays out of the ball, ``e`` corrects a step into it that collides (the env gives -10
-    there, not +1). Ours, not the paper's (docs/DESIGN.md).
-    """
+    """Q(s, a); SAC uses two (clipped double Q), DDPG one."""
 
     def __init__(
-        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], layer_norm: bool = False, model_features: bool = False,
-        goal_delta: bool = False, reward_model: tuple[float, float] | None = None, bf16: bool = False,
+        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], layer_norm: bool = False,
+        goal_delta: bool = False, bf16: bool = False,
     ) -> None:
         super().__init__()
-        self.feed_features = model_features
-        self.features = ModelFeatures() if model_features or reward_model else None
-        self.reward_model = reward_model
         self.pre = GoalDelta() if goal_delta else nn.Identity()
-        extra = (FEATURES if model_features else 0) + (3 if goal_delta else 0)
-        self.q = mlp([obs_dim + act_dim + extra, *hidden, 2 if reward_model else 1], layer_norm, bf16=bf16)
+        self.q = mlp([obs_dim + act_dim + (3 if goal_delta else 0), *hidden, 1], layer_norm, bf16=bf16)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        feats = self.features(obs, act) if self.features is not None else None
-        parts = [self.pre(obs), act, feats] if self.feed_features else [self.pre(obs), act]
-        out = self.q(torch.cat(parts, dim=-1))
-        if self.reward_model is None:
-            return out.squeeze(-1)
-        assert feats is not None
-        gamma, err = self.reward_model
-        r, reached = predicted_reward(feats, err)
-        return r + gamma * (1.0 - reached) * out[..., 0] + reached * out[..., 1]
+        return self.q(torch.cat([self.pre(obs), act], dim=-1)).squeeze(-1)

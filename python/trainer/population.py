@@ -60,7 +60,7 @@ def unsupported(cfg: TrainConfig) -> list[str]:
     checks = {
         f"algo {cfg.algo}": cfg.algo != "sac",
         f"method {cfg.method} (demonstrations)": cfg.method not in ("baseline", "her"),
-        "critic_layer_norm, critic_model_features or critic_reward_model": not manual_supported(cfg),
+        "critic_layer_norm": not manual_supported(cfg),
         f"matmul_precision {cfg.matmul_precision}": cfg.matmul_precision != "fp32",
         "obs_norm": cfg.obs_norm,
         "actor_ema": bool(cfg.actor_ema),
@@ -263,8 +263,6 @@ class PopulationSAC:
             a2, logp2 = self.sample(x2, eps_next)
             q_next = self.q(self.critics_target, x2, a2)
             y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(q_next[:, 0], q_next[:, 1]) - alpha * logp2)
-            if cfg.q_target_max is not None:
-                y = y.clamp(max=cfg.q_target_max)
         per_critic = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1)
         critic_loss = per_critic[:, 0] + per_critic[:, 1]
         self.step("critics", critic_loss)

@@ -201,22 +201,13 @@ class Trainer:
     def behaviour_policy(self):
         """What collects this epoch's episodes: random actions in the random phase
         (:func:`random_valid_actions` or uniform, ``cfg.random_actions``), then the exploring
-        policy, with the last ``greedy_episodes`` envs acting deterministically."""
+        policy."""
         cfg = self.cfg
         if self.epoch < cfg.random_epochs:
             if cfg.random_actions == "valid":
                 return lambda obs: random_valid_actions(self.venv, self.rng)
             return lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))
-        if not cfg.greedy_episodes:
-            return self.policy(explore=True)
-        k = cfg.greedy_episodes
-
-        def pol(obs: np.ndarray) -> np.ndarray:
-            a = self.agent.act(obs, True, self.rng)
-            a[-k:] = self.agent.act(obs[-k:], False, self.rng)
-            return a
-
-        return pol
+        return self.policy(explore=True)
 
     def collect(self) -> float:
         cfg = self.cfg

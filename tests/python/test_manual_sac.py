@@ -42,12 +42,12 @@ def params(agent: Agent) -> dict[str, torch.Tensor]:
         ({"hidden": (32, 32)}, 0),
         ({"hidden": (32, 32)}, 16),
         ({"hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
-        ({"hidden": (32, 16), "goal_delta": False, "q_target_max": 1.0, "q_filter": False}, 16),
+        ({"hidden": (32, 16), "goal_delta": False, "q_filter": False}, 16),
         ({"hidden": (32, 16), "n_step": 3}, 0),
         ({"algo": "ddpg", "hidden": (32, 32)}, 0),
         ({"algo": "ddpg", "hidden": (32, 32)}, 16),
         ({"algo": "ddpg", "hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
-        ({"algo": "ddpg", "hidden": (32, 16), "goal_delta": False, "q_target_max": 1.0, "q_filter": False}, 16),
+        ({"algo": "ddpg", "hidden": (32, 16), "goal_delta": False, "q_filter": False}, 16),
         ({"algo": "ddpg", "hidden": (32, 16), "n_step": 3}, 0),
         # both BLAS backends (trainer/gemm.py) on layers wide enough for numpy's
         ({"hidden": (64, 48), "gemm": "openblas"}, 16),
@@ -100,7 +100,7 @@ def test_auto_picks_manual_where_it_applies():
     assert not TrainConfig(critic_layer_norm=True).manual_update
     assert not TrainConfig(update_impl="autograd").manual_update
     with pytest.raises(ConfigError, match="plain critics"):
-        TrainConfig(update_impl="manual", critic_model_features=True).validate()
+        TrainConfig(update_impl="manual", critic_layer_norm=True).validate()
     with pytest.raises(ConfigError, match="auto, manual, autograd"):
         TrainConfig(update_impl="jax").validate()
     # how gradients are computed is not part of a run's identity (a resume may switch)

@@ -69,7 +69,7 @@ def assert_close(got: dict[str, torch.Tensor], want: dict[str, torch.Tensor], re
         assert (got[k] - want[k]).abs().max().item() <= rel * scale, k
 
 
-@pytest.mark.parametrize("kw", [{}, {"goal_delta": False, "q_target_max": 0.0}, {"n_step": 3, "target_entropy": -5.0}])
+@pytest.mark.parametrize("kw", [{}, {"goal_delta": False}, {"n_step": 3, "target_entropy": -5.0}])
 def test_each_run_matches_its_single_agent(kw):
     """Five updates of a population of three warm-started runs on per-run batches: run k's
     networks, targets, temperature, Adam moments and logged losses equal those of run k

@@ -272,10 +272,10 @@ def test_report_refuses_to_average_runs_of_different_settings(tmp_path):
         row = next(r for r in csv.DictReader(f) if r["method"] == "SAC-SILP" and r["task"] == "2")
     assert row["precisions"] == "bf16:1 fp32:1"
     assert "Hidden layers multiplied in bf16 in 1, fp32 in 1 runs" in (runs / "table1.md").read_text()
-    _hand_made_run(runs, 2, "sac", "silp", 2, final, stay_fraction=0.1, q_target_max=1.0)
+    _hand_made_run(runs, 2, "sac", "silp", 2, final, stay_fraction=0.1, target_entropy=-5.0)
     p = cli("report", str(runs))
     assert p.returncode == 2, p.stderr
-    assert "trained with different settings (q_target_max, stay_fraction)" in p.stderr and "task2_sac_silp_s2" in p.stderr
+    assert "trained with different settings (stay_fraction, target_entropy)" in p.stderr and "task2_sac_silp_s2" in p.stderr
 
 
 def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):

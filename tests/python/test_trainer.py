@@ -213,39 +213,6 @@ def test_stay_rows_are_the_models_zero_action_step(tmp_path):
         TrainConfig(stay_fraction=0.1, n_step=3).validate()
 
 
-@pytest.mark.parametrize("algo", ["sac", "ddpg"])
-def test_greedy_episodes_act_deterministically(tmp_path, algo):
-    """With ``greedy_episodes = 3`` the last 3 of the epoch's 10 envs get the deterministic
-    action evaluation uses and the other 7 explore; after a full epoch the buffer holds
-    those greedy steps (replayed: the same actions from the same states)."""
-    # In-step collision handling: every stored row's action is the policy's (no random recovery rows).
-    cfg = TrainConfig(
-        algo=algo, hidden=(16,), updates_per_epoch=1, out=tmp_path, progress=False, random_epochs=0, greedy_episodes=3,
-        collision_handling="in-step",
-    )
-    t = Trainer(cfg)
-    obs = silp.VecEnv(task=2, num_envs=10, seed=4).reset()
-    greedy = t.agent.act(obs, False, np.random.default_rng(0))
-    a = t.behaviour_policy()(obs)
-    # bit for bit against the same 3-row forward; a GEMM's rows can round differently with
-    # the batch size (MKL on AVX2), so against the 10-row forward only to float rounding
-    np.testing.assert_array_equal(a[-3:], t.agent.act(obs[-3:], False, np.random.default_rng(0)))
-    np.testing.assert_allclose(a[-3:], greedy[-3:], rtol=0, atol=1e-6)
-    assert (np.abs(a[:7] - greedy[:7]).max(axis=1) > 1e-3).all()
-    t.collect()
-    n = len(t.buffer)
-    obs_rows, act_rows = t.buffer.obs[:n].astype(np.float64), t.buffer.act[:n]
-    match = np.abs(act_rows - t.agent.act(obs_rows, False, np.random.default_rng(0))).max(axis=1) < 1e-5
-    first = n - np.argmin(match[::-1])  # start of the trailing run of greedy rows
-    assert match[first:].all() and not match[:first].any()
-    assert 3 <= n - first < n / 2  # the last 3 episodes (env order), no more
-    with pytest.raises(ConfigError, match="greedy_episodes"):
-        TrainConfig(greedy_episodes=11).validate()
-    t0 = Trainer(TrainConfig(algo=algo, hidden=(16,), out=tmp_path / "r", progress=False, random_epochs=1, greedy_episodes=3))
-    t0.venv.reset(4)  # the random phase draws valid actions for the envs' own states
-    assert np.abs(t0.behaviour_policy()(obs) - greedy).max() > 1e-3  # the random phase ignores it
-
-
 def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
     """With ``workspace_exit = "stay"`` the random phase's exits are stored as refused
     motions: next state = state, the usual -|ee - g|, not collisions. The default stores
@@ -298,10 +265,7 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     obs_u, *_, g_u = unfiltered(e, seed=3)
     np.testing.assert_array_equal(obs_u, obs_b)  # the same paths; every row passes the Q-filter
     assert np.isposinf(g_u).all()
-    # one roadmap for every plan: the same episodes planned twice under different plan seeds give the same rows
-    fixed = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="both", prm_demos_seed=7))
-    np.testing.assert_array_equal(fixed(e, seed=3)[1], fixed(e, seed=11)[1])
-    assert not np.array_equal(both(e, seed=3)[1], both(e, seed=11)[1])  # by default each plan has its own roadmap
+    assert not np.array_equal(both(e, seed=3)[1], both(e, seed=11)[1])  # each plan has its own roadmap
     e.success[:] = True
     assert len(prm(e, seed=3)[0]) == 0  # nothing to plan when every episode reached its goal
 
@@ -316,8 +280,7 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     e = run_episodes(t.venv, silp.split_seed(cfg.seed, 0), t.behaviour_policy())
     expected = len(PrmDemos(cfg)(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, 0))[0])
     assert expected > 50 and sizes[100] - sizes[0] == expected
-    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}, {"prm_demos_filter": False},
-                {"prm_demos_seed": 1}, {"prm_demos": 100, "method": "silp", "prm_demos_seed": -1}):
+    for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}, {"prm_demos_filter": False}):
         with pytest.raises(ConfigError, match="prm_demos"):
             TrainConfig(**bad).validate()
 
@@ -433,88 +396,6 @@ def test_n_step_silp_trains_end_to_end(tmp_path):
     assert len(metrics(tmp_path / "task2_sac_silp_s0")) == 2
 
 
-def test_critic_model_features_equal_the_env_transition():
-    from trainer.model_features import ModelFeatures, tcp
-
-    robot = silp.Robot()
-    rng = np.random.default_rng(2)
-    q = rng.uniform(-3.0, 3.0, (300, 3))
-    np.testing.assert_allclose(tcp(torch.as_tensor(q)).numpy(), [robot.tcp(x) for x in q], atol=1e-12)
-    env = silp.Env(task=2, seed=4)
-    feats = ModelFeatures().double()
-    for ep in range(20):
-        s = env.reset(ep)
-        s[0] = robot.active_limits[0, 1] - 0.05  # actions that push the pan past its limit saturate
-        a = rng.uniform(-1, 1, 3)
-        nxt = np.asarray(robot.f_s(s, a))
-        f = feats(torch.as_tensor(s)[None], torch.as_tensor(a)[None])[0].numpy()
-        np.testing.assert_allclose(f[:3], nxt[3:6], atol=1e-12)
-        np.testing.assert_allclose(f[3:], nxt[3:6] - s[12:15], atol=1e-12)
-
-
-def test_reward_model_critic_starts_from_the_env_reward():
-    """With its MLP's last layer zeroed, the reward-model critic is exactly the env's
-    one-step reward of the f_s transition (non-colliding steps), inside and outside the goal
-    ball, and its action gradient is finite everywhere."""
-    from trainer.model_features import predicted_reward
-    from trainer.networks import Critic
-
-    robot = silp.Robot()
-    env = silp.Env(task=2, seed=5)
-    rng = np.random.default_rng(3)
-    critic = Critic(15, 3, (32, 16), goal_delta=True, reward_model=(0.98, 0.05)).double()
-    with torch.no_grad():
-        critic.q[-1].weight.zero_()
-        critic.q[-1].bias.zero_()
-    obs, act = [], []
-    for ep in range(200):
-        s = env.reset(ep)
-        a = rng.uniform(-1, 1, 3)
-        s[12:15] = np.asarray(robot.f_s(s, a))[3:6] + rng.normal(0, 0.04, 3)  # about half land in the ball
-        obs.append(s)
-        act.append(a)
-    obs, act = np.array(obs), np.array(act)
-    nxt = np.array([robot.f_s(s, a) for s, a in zip(obs, act)])
-    want = silp.compute_reward(nxt[:, 3:6], obs[:, 12:15], {"collided": np.zeros(len(obs), bool)}, 0.05)
-    inside = np.linalg.norm(nxt[:, 3:6] - obs[:, 12:15], axis=1) < 0.05
-    assert 40 < inside.sum() < 160
-    a_t = torch.as_tensor(act).requires_grad_(True)
-    q = critic(torch.as_tensor(obs), a_t)
-    np.testing.assert_allclose(q.detach().numpy(), want, atol=1e-12)
-    r, reached = predicted_reward(critic.features(torch.as_tensor(obs), torch.as_tensor(act)), 0.05)
-    np.testing.assert_array_equal(reached.numpy() > 0, inside)
-    np.testing.assert_allclose(r.numpy(), want, atol=1e-12)
-    q.sum().backward()
-    g = a_t.grad.numpy()
-    assert np.isfinite(g).all()
-    assert (np.abs(g[inside]) == 0).all() and (np.linalg.norm(g[~inside], axis=1) > 0).all()
-
-
-@pytest.mark.parametrize("algo", ["sac", "ddpg"])
-def test_q_target_max_caps_only_the_targets_above_it(algo):
-    """``q_target_max`` clamps the TD target from above and leaves every target below the cap
-    as the uncapped agent computes it (same weights, same sampled next action)."""
-    from trainer.agent import Agent, TensorBatch
-
-    n = 64
-    rng = np.random.default_rng(0)
-    f = lambda *shape: torch.as_tensor(rng.normal(size=shape), dtype=torch.float32)  # noqa: E731
-    rew = torch.linspace(-3.0, 3.0, n)
-    b = TensorBatch(f(n, 15), f(n, 3).tanh(), rew, f(n, 15), (torch.arange(n) % 3 == 0).float(),
-                    torch.ones(n), torch.full((n,), -np.inf))
-    caps = {}
-    for cap in (None, 1.0):
-        torch.manual_seed(7)
-        agent = Agent(TrainConfig(algo=algo, hidden=(32, 32), q_target_max=cap), torch.device("cpu"))
-        torch.manual_seed(8)
-        caps[cap] = agent.td_target(b, agent.log_alpha.exp())
-    free, capped = caps[None], caps[1.0]
-    above = free > 1.0
-    assert 5 < above.sum() < n - 5
-    assert (capped[above] == 1.0).all()
-    assert torch.equal(capped[~above], free[~above])
-
-
 def test_goal_delta_folds_into_the_exported_actor(tmp_path):
     from trainer.agent import Agent
 
@@ -535,15 +416,27 @@ def test_goal_delta_folds_into_the_exported_actor(tmp_path):
 
 
 def test_critic_options_train_end_to_end(tmp_path):
-    train(tmp_path, "--method", "silp", "--critic-model-features", "--critic-layer-norm", "--critic-reward-model")
+    train(tmp_path, "--method", "silp", "--critic-layer-norm")
     run = tmp_path / "task2_sac_silp_s0"
     cfg = json.loads((run / "config.json").read_text())
-    assert cfg["critic_model_features"] and cfg["critic_layer_norm"] and cfg["critic_reward_model"]
+    assert cfg["critic_layer_norm"]
     assert len(metrics(run)) == 2 and (run / "actor.safetensors").exists()
-    with pytest.raises(ConfigError, match="obs_norm"):
-        TrainConfig(critic_model_features=True, obs_norm=True, goal_delta=False).validate()
-    with pytest.raises(ConfigError, match="obs_norm"):
-        TrainConfig(critic_reward_model=True, obs_norm=True, goal_delta=False).validate()
+
+
+def test_config_json_with_a_removed_option(tmp_path):
+    """Options measured, lost and deleted (config.REMOVED): a config.json holding one at its
+    "off" value loads; one that used it is a ConfigError naming it."""
+    from trainer.config import REMOVED
+
+    base = json.loads(TrainConfig().to_json())
+    assert not set(REMOVED) & set(base)
+    for name, off in REMOVED.items():
+        assert TrainConfig.from_json(json.dumps({**base, name: off})) == TrainConfig()
+    for name, on in {"q_target_max": 1.0, "critic_model_features": True, "critic_reward_model": True, "greedy_episodes": 2, "prm_demos_seed": 0}.items():
+        with pytest.raises(ConfigError, match=name):
+            TrainConfig.from_json(json.dumps({**base, name: on}))
+    p = train(tmp_path, "--method", "baseline", "--greedy-episodes", "2", check=False)
+    assert p.returncode != 0 and "greedy-episodes" in p.stderr
     for bad in (-0.1, float("nan"), float("inf")):
         with pytest.raises(ConfigError, match="silp_finish_radius"):
             TrainConfig(silp_finish_radius=bad).validate()
@@ -941,8 +834,6 @@ def test_config_validation():
         TrainConfig(method="her", n_step=3).validate()
     with pytest.raises(ConfigError, match="target_entropy"):
         TrainConfig(target_entropy=float("nan")).validate()
-    with pytest.raises(ConfigError, match="q_target_max"):
-        TrainConfig(q_target_max=float("inf")).validate()
     for rates in ((0.0,), (1.5,), (float("nan"),), (0.01, 0.01)):
         with pytest.raises(ConfigError, match="actor_ema"):
             TrainConfig(actor_ema=rates).validate()

@@ -22,7 +22,7 @@ import torch
 import silp
 from trainer.checkpoint import load_actor
 from trainer.evaluate import reachable_draws
-from trainer.model_features import ACTION_SCALE
+from silp import ACTION_SCALE
 
 
 def main(argv: list[str] | None = None) -> int:
