@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import silp
 from silp import DEFAULT_SUCCESS_RADIUS
 
 ALGOS = ("sac", "ddpg")
@@ -44,8 +45,8 @@ by default now, but runs from before it existed had no such input)."""
 
 
 REMOVED = {"q_target_max": None, "critic_model_features": False, "critic_reward_model": False, "greedy_episodes": 0, "prm_demos_seed": None}
-"""Options that were measured, lost, and were deleted (docs/DESIGN.md, "Options measured and
-removed"), with the value that means "off": a ``config.json`` holding one at that value loads
+"""Options that were measured, lost, and were deleted (docs/DESIGN.md, Trainer, "Measured,
+lost and removed"), with the value that means "off": a ``config.json`` holding one at that value loads
 (the setting did nothing); one that used it names it in a ``ConfigError``."""
 
 
@@ -107,6 +108,23 @@ def manual_supported(cfg: "TrainConfig") -> bool:
 
 class ConfigError(ValueError):
     """A configuration value is invalid (the message lists valid values)."""
+
+
+U64 = 2**64 - 1
+MAX_ROWS = 10**8
+"""The most rows one epoch's rollout (episodes × (max_steps + 1)) or one replay buffer holds."""
+INT_BOUNDS: dict[str, tuple[int, int]] = {
+    "seed": (0, U64), "eval_seed": (0, U64), "validation_seed": (0, U64), "test_seed": (0, U64),
+    "epochs": (1, 10**7), "random_epochs": (0, 10**7), "updates_per_epoch": (0, 10**7),
+    "episodes_per_epoch": (1, silp.MAX_NUM_ENVS), "max_steps": (1, 10**5), "n_step": (1, 1000),
+    "batch_size": (1, 10**6), "buffer_size": (1, MAX_ROWS), "demo_buffer_size": (1, MAX_ROWS),
+    "her_k": (0, 1000), "prm_demos": (0, silp.MAX_PRM_SAMPLES), "bc_demos": (0, 10**7),
+    "eval_every": (1, 10**7), "checkpoint_every": (1, 10**7), "threads": (1, 1024),
+    "eval_episodes": (1, silp.MAX_NUM_ENVS), "validation_episodes": (0, silp.MAX_NUM_ENVS),
+    "test_episodes": (0, silp.MAX_NUM_ENVS), "mcap_episodes": (0, silp.MAX_ROLLOUT_EPISODES),
+}
+"""The range of every integer setting, checked by :meth:`TrainConfig.validate` before anything
+is allocated (the env's own bounds are ``silp.MAX_*``)."""
 
 
 def _from_json_value(name: str, value: Any, hint: Any) -> Any:
@@ -408,6 +426,19 @@ class TrainConfig:
     def run_dir(self) -> Path:
         return self.out / self.name
 
+    def _validate_sizes(self) -> None:
+        for name, (lo, hi) in INT_BOUNDS.items():
+            v = getattr(self, name)
+            if isinstance(v, int) and not isinstance(v, bool) and not lo <= v <= hi:
+                raise ConfigError(f"{name} must be an integer in {lo}..{hi}, got {v}")
+        if len(self.hidden) > 64 or any(not isinstance(h, int) or h > 65536 for h in self.hidden):
+            raise ConfigError(f"hidden may have at most 64 layers of at most 65536 units, got {list(self.hidden)}")
+        episodes = max(self.episodes_per_epoch, self.eval_episodes, self.validation_episodes, self.test_episodes)
+        if episodes * (self.max_steps + 1) > MAX_ROWS:
+            raise ConfigError(
+                f"{episodes} episodes of max_steps {self.max_steps} hold more than MAX_ROWS ({MAX_ROWS}) states in one rollout"
+            )
+
     def validate(self) -> None:
         """Raises ConfigError naming the field and the valid values."""
         for f in dataclasses.fields(self):
@@ -505,6 +536,7 @@ class TrainConfig:
             raise ConfigError("export_ema and validation_episodes both choose the exported policy; pass one of them")
         if self.export_ema and not self.actor_ema:
             raise ConfigError("export_ema exports the first actor_ema average; pass --actor-ema RATE [RATE ...]")
+        self._validate_sizes()
 
     def to_json(self) -> str:
         d = dataclasses.asdict(self)

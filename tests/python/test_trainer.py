@@ -423,6 +423,22 @@ def test_critic_options_train_end_to_end(tmp_path):
     assert len(metrics(run)) == 2 and (run / "actor.safetensors").exists()
 
 
+def test_every_integer_setting_is_bounded(tmp_path):
+    from trainer.config import INT_BOUNDS, MAX_ROWS
+
+    for name, (lo, hi) in INT_BOUNDS.items():
+        for bad in (hi + 1, 2**64, 2**100, lo - 1):
+            with pytest.raises(ConfigError, match=name):
+                TrainConfig(**{name: bad}).validate()
+    TrainConfig(seed=2**64 - 1, eval_seed=2**64 - 1, buffer_size=MAX_ROWS, threads=1024).validate()
+    with pytest.raises(ConfigError, match="MAX_ROWS"):
+        TrainConfig(episodes_per_epoch=2000, max_steps=100_000).validate()
+    with pytest.raises(ConfigError, match="hidden"):
+        TrainConfig(hidden=(70000,)).validate()
+    p = train(tmp_path, "--buffer-size", str(2**62), check=False)
+    assert p.returncode == 2 and "buffer_size" in p.stderr and "Traceback" not in p.stderr, p.stderr[-2000:]
+
+
 def test_config_json_with_a_removed_option(tmp_path):
     """Options measured, lost and deleted (config.REMOVED): a config.json holding one at its
     "off" value loads; one that used it is a ConfigError naming it."""
