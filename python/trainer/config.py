@@ -455,8 +455,6 @@ class TrainConfig:
             raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
         if self.q_filter_return not in FILTER_RETURNS:
             raise ConfigError(f"unknown q_filter_return {self.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
-        if not math.isfinite(self.target_entropy):
-            raise ConfigError(f"target_entropy must be finite, got {self.target_entropy}")
         if self.workspace_exit not in WORKSPACE_EXITS:
             raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
         if self.collision_handling not in COLLISION_HANDLINGS:
