@@ -7,6 +7,7 @@ re-exports them and adds gymnasium environments. Importing it registers the ids
 
 from silp._silp import (
     ACTION_SCALE,
+    COLLISION_REWARD,
     DEFAULT_SUCCESS_RADIUS,
     MAX_EPISODE_STEPS,
     MAX_NUM_ENVS,
@@ -17,6 +18,7 @@ from silp._silp import (
     MAX_RECOVERY_TRIES,
     MAX_ROLLOUT_EPISODES,
     STATE_DIM,
+    SUCCESS_REWARD,
     Env,
     NativePolicy,
     Robot,
@@ -25,7 +27,9 @@ from silp._silp import (
     plan_demos_batch,
     prm_plan,
     record_mcap,
+    reward_batch,
     split_seed,
+    success_batch,
 )
 from silp.errors import (
     EpisodeOverError,
@@ -44,12 +48,13 @@ from silp.errors import (
     UrdfError,
     UrdfNotFoundError,
 )
-from silp.gym_env import SilpReachEnv, SilpVectorEnv, compute_reward, register_envs
+from silp.gym_env import SilpReachEnv, SilpVectorEnv, compute_reward, is_success, register_envs
 
 register_envs()
 
 __all__ = [
     "ACTION_SCALE",
+    "COLLISION_REWARD",
     "DEFAULT_SUCCESS_RADIUS",
     "MAX_NUM_ENVS",
     "MAX_EPISODE_STEPS",
@@ -60,6 +65,7 @@ __all__ = [
     "MAX_PRM_EDGES",
     "MAX_PLAN_STATES",
     "STATE_DIM",
+    "SUCCESS_REWARD",
     "Env",
     "NativePolicy",
     "Robot",
@@ -67,6 +73,9 @@ __all__ = [
     "SilpReachEnv",
     "SilpVectorEnv",
     "compute_reward",
+    "is_success",
+    "reward_batch",
+    "success_batch",
     "register_envs",
     "split_seed",
     "record_mcap",

@@ -16,6 +16,8 @@ _ArrayLike: TypeAlias = npt.ArrayLike
 STATE_DIM: int
 ACTION_SCALE: float
 DEFAULT_SUCCESS_RADIUS: float
+COLLISION_REWARD: float
+SUCCESS_REWARD: float
 MAX_NUM_ENVS: int
 MAX_EPISODE_STEPS: int
 MAX_RECOVERY_TRIES: int
@@ -71,6 +73,17 @@ def prm_plan(
     seed: int = 0,
 ) -> dict[str, Any]:
     """The PRM baseline: roadmap of ``samples`` configurations, A* from start to goal."""
+
+def reward_batch(
+    achieved: _ArrayLike,
+    desired: _ArrayLike,
+    collided: _Bool | None = None,
+    success_radius: float | None = None,
+) -> _F64:
+    """The paper's reward for N transitions, as ``Env.step`` computes it."""
+
+def success_batch(achieved: _ArrayLike, desired: _ArrayLike, success_radius: float | None = None) -> _Bool:
+    """Whether each achieved point is within ``success_radius`` of its goal."""
 
 @final
 class Robot:

@@ -28,26 +28,34 @@ from silp import _silp
 from silp import obs
 from silp.render import render_rgb
 
-__all__ = ["SilpReachEnv", "SilpVectorEnv", "compute_reward", "register_envs"]
-
-#: Reward values of the paper (Sec. III-B).
-COLLISION_REWARD = -10.0
-SUCCESS_REWARD = 1.0
-
+__all__ = ["SilpReachEnv", "SilpVectorEnv", "compute_reward", "is_success", "register_envs"]
 
 def compute_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, success_radius: float = _silp.DEFAULT_SUCCESS_RADIUS) -> np.ndarray:
-    """The paper's reward for (batches of) achieved and desired goals.
+    """The paper's reward for (batches of) achieved and desired goals, computed by the env's
+    own function (:func:`silp.reward_batch`).
 
-    ``+1`` within ``success_radius``, ``-10`` where ``info`` says the step collided,
-    ``-|achieved - desired|`` otherwise. ``info`` may be one dict, a sequence/array of
-    dicts (as SB3's ``HerReplayBuffer`` passes), or None.
+    ``silp.SUCCESS_REWARD`` (+1) within ``success_radius``, ``silp.COLLISION_REWARD`` (-10)
+    where ``info`` says the step collided, ``-|achieved - desired|`` otherwise. Goals may have
+    any leading shape; ``info`` may be one dict, a sequence/array of dicts (as SB3's
+    ``HerReplayBuffer`` passes), or None.
     """
-    ag = np.asarray(achieved_goal, dtype=np.float64)
-    dg = np.asarray(desired_goal, dtype=np.float64)
-    d = np.linalg.norm(ag - dg, axis=-1)
-    r = np.where(d < success_radius, SUCCESS_REWARD, -d)
-    collided = _collided(info, d.shape)
-    return np.where(collided, COLLISION_REWARD, r)
+    ag, dg, shape = _points(achieved_goal, desired_goal)
+    collided = np.ascontiguousarray(_collided(info, shape), dtype=bool).reshape(-1)
+    return _silp.reward_batch(ag, dg, collided, success_radius).reshape(shape)
+
+
+def is_success(achieved_goal: np.ndarray, desired_goal: np.ndarray, success_radius: float = _silp.DEFAULT_SUCCESS_RADIUS) -> np.ndarray:
+    """Whether each achieved goal is within ``success_radius`` of its desired goal (the env's
+    success test, :func:`silp.success_batch`), for any leading shape."""
+    ag, dg, shape = _points(achieved_goal, desired_goal)
+    return _silp.success_batch(ag, dg, success_radius).reshape(shape)
+
+
+def _points(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """Broadcasts two goal arrays together and flattens them to (N, 3)."""
+    ag, dg = np.broadcast_arrays(np.asarray(achieved_goal, dtype=np.float64), np.asarray(desired_goal, dtype=np.float64))
+    shape = ag.shape[:-1]
+    return ag.reshape(-1, ag.shape[-1]), dg.reshape(-1, dg.shape[-1]), shape
 
 
 def _collided(info: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -132,8 +140,7 @@ class SilpReachEnv(gym.Env):
 
     def compute_terminated(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Whether the goal is reached (the episode terminates)."""
-        d = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
-        return d < self.success_radius
+        return is_success(achieved_goal, desired_goal, self.success_radius)
 
     def compute_truncated(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Never truncated by goals alone (the step limit is the env's own)."""

@@ -16,16 +16,17 @@ from __future__ import annotations
 
 import numpy as np
 
+import silp
 from silp.obs import EE, GOAL
 
 
 def stay_rows(obs: np.ndarray, fraction: float, rng: np.random.Generator, success_radius: float) -> tuple[np.ndarray, ...]:
     """Rows ``(s, 0, r, s, done)`` for a random ``fraction`` of the states ``obs`` (in their
-    order), with the env's reward and goal flag for a step that ends in s: ``+1`` and done
-    within ``success_radius`` of the goal, else ``-|ee - g|``."""
+    order), with the env's reward and goal flag for a step that ends in s
+    (``silp.compute_reward``, ``silp.is_success``): ``+1`` and done within ``success_radius``
+    of the goal, else ``-|ee - g|``."""
     keep = rng.random(len(obs)) < fraction
     s = obs[keep]
-    dist = np.linalg.norm(s[:, EE] - s[:, GOAL], axis=-1)
-    done = dist < success_radius
-    rew = np.where(done, 1.0, -dist)
+    done = silp.is_success(s[:, EE], s[:, GOAL], success_radius)
+    rew = silp.compute_reward(s[:, EE], s[:, GOAL], None, success_radius)
     return s, np.zeros((len(s), 3)), rew, s.copy(), done.astype(np.float64)

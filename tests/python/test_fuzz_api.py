@@ -103,6 +103,8 @@ ENTRY_POINTS = {
         dict(states=np.tile(silp.Env(task=2).reset(), (4, 1)), offsets=np.array([0, 2, 4], dtype=np.int64)),
     ),
     "split_seed": (silp.split_seed, dict(seed=1, index=2)),
+    "reward_batch": (silp.reward_batch, dict(achieved=np.zeros((4, 3)), desired=np.ones((4, 3)), collided=np.zeros(4, bool))),
+    "success_batch": (silp.success_batch, dict(achieved=np.zeros((4, 3)), desired=np.ones((4, 3)))),
     "NativePolicy": (silp.NativePolicy, dict(path="/nonexistent/actor.safetensors")),
     "SilpReachEnv": (lambda **kw: silp.SilpReachEnv(**kw).reset(seed=0), dict(task=2, max_steps=5)),
 }

@@ -38,6 +38,53 @@ def test_compute_reward_equals_step_reward():
     np.testing.assert_array_equal(relabelled, np.where(coll, -10.0, np.where(d < 0.05, 1.0, -d)))
 
 
+def test_reward_and_success_batches_are_the_envs_and_check_input():
+    """silp.reward_batch / success_batch (Rust's RewardConfig) give Env.step's reward and
+    terminated flag, keep any leading shape through compute_reward, and name bad input."""
+    env, robot = silp.Env(task=2, seed=5), silp.Robot()
+    s = env.reset()
+    rng = np.random.default_rng(1)
+    ee, goal, hit, rew, term = [], [], [], [], []
+    for i in range(300):
+        a = rng.uniform(-1, 1, 3)
+        if i % 3:  # two steps in three head for the goal (Jacobian), so some episodes succeed
+            step = np.linalg.lstsq(np.asarray(robot.jacobian(s[silp.obs.JOINTS])), s[silp.obs.GOAL] - s[silp.obs.EE], rcond=None)[0]
+            a = np.clip(step / silp.ACTION_SCALE, -1, 1)
+        s, r, terminated, truncated, collided, success, _ = env.step(a)
+        ee.append(s[silp.obs.EE])
+        goal.append(s[silp.obs.GOAL])
+        hit.append(collided)
+        rew.append(r)
+        term.append(success)
+        if terminated or truncated:
+            s = env.reset()
+    ee, goal, hit = np.array(ee), np.array(goal), np.array(hit)
+    np.testing.assert_array_equal(silp.reward_batch(ee, goal, hit), np.array(rew))
+    np.testing.assert_array_equal(silp.success_batch(ee, goal) & ~hit, np.array(term))
+    assert hit.sum() >= 20 and np.sum(term) >= 3
+    assert (np.array(rew)[term] == silp.SUCCESS_REWARD).all() and (np.array(rew)[hit] == silp.COLLISION_REWARD).all()
+    # A 1 m radius turns the -distance rewards into successes.
+    wide = silp.reward_batch(ee, goal, hit, success_radius=1.0)
+    d = np.linalg.norm(ee - goal, axis=-1)
+    np.testing.assert_array_equal(wide[~hit], np.where(d[~hit] < 1.0, 1.0, -d[~hit]))
+    grid = silp.compute_reward(ee.reshape(3, 100, 3), goal.reshape(3, 100, 3), {"collided": hit.reshape(3, 100)})
+    assert grid.shape == (3, 100)
+    np.testing.assert_array_equal(grid.ravel(), np.array(rew))
+    assert silp.is_success(goal[0], goal[0]).shape == ()
+    with pytest.raises(silp.ShapeError, match="desired has 5"):
+        silp.reward_batch(ee, goal[:5])
+    with pytest.raises(silp.ShapeError, match=r"collided must have shape \(300,\)"):
+        silp.reward_batch(ee, goal, np.zeros(3, bool))
+    with pytest.raises(silp.NonFiniteError, match=r"achieved\[2, 1\]"):
+        bad = ee.copy()
+        bad[2, 1] = np.nan
+        silp.success_batch(bad, goal)
+    with pytest.raises(silp.NonFiniteError, match="overflows"):
+        silp.reward_batch([[1e308, 0, 0]], [[-1e308, 0, 0]])
+    with pytest.raises(silp.InvalidConfigError, match="success_radius"):
+        silp.reward_batch(ee, goal, success_radius=0.0)
+
+
 def test_reset_seed_reproducible():
     env = gym.make("silp/Reach-Task3-v0")
     a, _ = env.reset(seed=42)

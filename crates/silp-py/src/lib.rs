@@ -12,6 +12,7 @@ mod ints;
 mod kin;
 mod mcap;
 mod policy;
+mod reward;
 mod signals;
 mod vec_env;
 
@@ -28,6 +29,9 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STATE_DIM", silp_kin::STATE_DIM)?;
     m.add("ACTION_SCALE", silp_kin::ACTION_SCALE)?;
     m.add("DEFAULT_SUCCESS_RADIUS", silp_env::DEFAULT_SUCCESS_RADIUS)?;
+    let rewards = silp_env::RewardConfig::default();
+    m.add("COLLISION_REWARD", rewards.collision)?;
+    m.add("SUCCESS_REWARD", rewards.success)?;
     // Upper bounds of the size arguments (each documented where it is defined).
     m.add("MAX_NUM_ENVS", silp_env::MAX_NUM_ENVS)?;
     m.add("MAX_EPISODE_STEPS", silp_env::MAX_EPISODE_STEPS)?;
@@ -42,6 +46,8 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mcap::record_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(graph::plan_demos_batch, m)?)?;
     m.add_function(wrap_pyfunction!(graph::prm_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(reward::reward_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(reward::success_batch, m)?)?;
     Ok(())
 }
 

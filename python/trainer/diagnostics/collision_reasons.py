@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 import silp
+from silp.obs import EE
 from trainer.checkpoint import load_actor
 from trainer.evaluate import reachable_draws
 
@@ -38,7 +39,7 @@ def tally(policy: str, task: int, episodes: int, seed: int, workspace_exit: str)
             else:
                 with torch.no_grad():
                     act = actor(torch.as_tensor(obs[None], dtype=torch.float32))[0].numpy().astype(np.float64)
-            ee = robot.f_s(obs, act)[3:6]
+            ee = robot.f_s(obs, act)[EE]
             outside = bool((ee < WS_LO).any() or (ee > WS_HI).any())
             obs, _r, term, trunc, coll, success, _clip = env.step(act)
             steps += 1

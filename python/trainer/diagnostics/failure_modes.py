@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 import silp
+from silp.obs import EE, GOAL, JOINTS
 from trainer.checkpoint import load_actor
 from trainer.evaluate import reachable_draws
 from silp import ACTION_SCALE
@@ -50,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
                 act = actor(torch.as_tensor(obs[None], dtype=torch.float32))[0].numpy().astype(np.float64)
             obs, _r, term, trunc, coll, success, _clip = env.step(act)
             collisions += bool(coll)
-            dist = float(np.linalg.norm(obs[3:6] - obs[12:15]))
+            dist = float(np.linalg.norm(obs[EE] - obs[GOAL]))
             closest = min(closest, dist)
             if term or trunc:
                 break
@@ -90,5 +91,5 @@ def reaching_actions(env: silp.Env, obs: np.ndarray, grid: np.ndarray) -> np.nda
     collision (the env's own checks: next state against the box, the table and the
     workspace; joints clamped to their limits as the env does)."""
     lim = env.robot.active_limits
-    joints = np.clip(obs[:3] + ACTION_SCALE * grid, lim[:, 0], lim[:, 1])
-    return np.array([np.linalg.norm(env.robot.tcp(j) - obs[12:15]) < env.success_radius and not env.collides(j) for j in joints])
+    joints = np.clip(obs[JOINTS] + ACTION_SCALE * grid, lim[:, 0], lim[:, 1])
+    return np.array([bool(silp.is_success(env.robot.tcp(j), obs[GOAL], env.success_radius)) and not env.collides(j) for j in joints])

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 import silp
+from silp.obs import EE, GOAL, JOINTS, OBSTACLE
 from trainer.checkpoint import load_agent
 from trainer.diagnostics.failure_modes import replay_to_final
 
@@ -37,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--samples", type=int, default=500)
     p.add_argument("--task", type=int, default=2)
     p.add_argument("--seed", type=int, default=12345)
-    p.add_argument("--success-radius", type=float, default=0.05)
+    p.add_argument("--success-radius", type=float, default=silp.DEFAULT_SUCCESS_RADIUS)
     a = p.parse_args(argv)
     torch.set_num_threads(1)
     cfg, agent = load_agent(a.run_dir)
@@ -56,11 +57,11 @@ def main(argv: list[str] | None = None) -> int:
             continue
         s = replay_to_final(agent, env, silp.split_seed(a.seed, d["draw"])).copy()
         a_pi = agent.act(s[None], False, np.random.default_rng(0))[0]
-        out = {"draw": d["draw"], "dist": round(float(np.linalg.norm(s[3:6] - s[12:15])), 3), "a_pi_max": round(float(np.abs(a_pi).max()), 4),
-               "q_pi": round(q(s, a_pi), 2), "g_stay": round(-float(np.linalg.norm(s[3:6] - s[12:15])) / (1 - cfg.gamma), 2)}
-        plan = silp.prm_plan(s[:3], s[6:12], s[12:15], samples=a.samples, seed=0)
+        out = {"draw": d["draw"], "dist": round(float(np.linalg.norm(s[EE] - s[GOAL])), 3), "a_pi_max": round(float(np.abs(a_pi).max()), 4),
+               "q_pi": round(q(s, a_pi), 2), "g_stay": round(-float(np.linalg.norm(s[EE] - s[GOAL])) / (1 - cfg.gamma), 2)}
+        plan = silp.prm_plan(s[JOINTS], s[OBSTACLE], s[GOAL], samples=a.samples, seed=0)
         if plan["outcome"] == "found":
-            path_env.reset_to(s[:3], s[6:12], s[12:15])
+            path_env.reset_to(s[JOINTS], s[OBSTACLE], s[GOAL])
             rews, term = [], False
             for act in plan["actions"]:
                 _o, r, term, _t, _c, _s, _cl = path_env.step(np.ascontiguousarray(act))

@@ -19,10 +19,11 @@ import json
 import numpy as np
 
 import silp
+from silp.obs import EE, GOAL, JOINTS
 
 
 def greedy_action(robot: silp.Robot, obs: np.ndarray) -> np.ndarray:
-    dq = np.linalg.lstsq(np.asarray(robot.jacobian(obs[:3])), obs[12:15] - obs[3:6], rcond=None)[0] / 0.125
+    dq = np.linalg.lstsq(np.asarray(robot.jacobian(obs[JOINTS])), obs[GOAL] - obs[EE], rcond=None)[0] / 0.125
     m = np.abs(dq).max()
     return dq / m if m > 1.0 else dq
 
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
         while True:
             obs, _, term, trunc, coll, *_ = env.step(greedy_action(env.robot, obs))
             hit |= coll
-            best = min(best, float(np.linalg.norm(obs[3:6] - obs[12:15])))
+            best = min(best, float(np.linalg.norm(obs[EE] - obs[GOAL])))
             if term or trunc:
                 break
         success += term
