@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import xml.etree.ElementTree as ET
 import re
 import subprocess
 from collections import Counter
@@ -23,14 +24,17 @@ from mcap.reader import make_reader
 REPO = Path(__file__).resolve().parents[2]
 
 EXPECTED_CHANNELS = {
+    "/robot_description": "std_msgs/msg/String",
     "/scene": "foxglove.SceneUpdate",
     "/arm": "foxglove.SceneUpdate",
+    "/tf": "foxglove.FrameTransforms",
     "/ee": "foxglove.PoseInFrame",
-    "/joint_states": "silp.JointState",
+    "/joint_states": "sensor_msgs/msg/JointState",
     "/step": "silp.Step",
     "/episode": "silp.Episode",
 }
 PER_EPISODE = {"/scene", "/episode"}
+ONCE = {"/robot_description"}
 
 SUMMARY = re.compile(
     r"^(?P<episodes>\d+) episodes, (?P<steps>\d+) steps, success rate (?P<rate>[0-9.]+) "
@@ -157,7 +161,7 @@ def test_rollout_opens_in_the_official_reader_with_consistent_counts(binary: Pat
         assert schema.encoding == "jsonschema"
         assert json.loads(schema.data)["title"] == schema.name
 
-    expected = {t: episodes if t in PER_EPISODE else steps for t in EXPECTED_CHANNELS}
+    expected = {t: 1 if t in ONCE else episodes if t in PER_EPISODE else steps for t in EXPECTED_CHANNELS}
     stats = summary.statistics
     assert {summary.channels[cid].topic: n for cid, n in stats.channel_message_counts.items()} == expected
     assert Counter(topic for topic, _, _ in messages) == expected
@@ -179,6 +183,16 @@ def test_rollout_opens_in_the_official_reader_with_consistent_counts(binary: Pat
     assert ee["frame_id"] == "base"
     joints = next(m for topic, _, m in messages if topic == "/joint_states")
     assert len(joints["name"]) == len(joints["position"]) == 6
+    # The URDF on /robot_description has the links /tf places and the joints /joint_states
+    # names, in standard URDF geometry (what Foxglove's URDF layer draws).
+    urdf = ET.fromstring(next(m for topic, _, m in messages if topic == "/robot_description")["data"])
+    links = [link.get("name") for link in urdf.iter("link")]
+    revolute = [j.get("name") for j in urdf.iter("joint") if j.get("type") == "revolute"]
+    assert revolute == joints["name"]
+    assert {shape.tag for geometry in urdf.iter("geometry") for shape in geometry} == {"sphere", "cylinder", "box"}
+    tf = next(m for topic, _, m in messages if topic == "/tf")["transforms"]
+    assert [t["child_frame_id"] for t in tf] == links
+    assert [t["parent_frame_id"] for t in tf] == ["base", *links[:-1]]
 
     with out.open("rb") as f:
         metadata = {m.name: m.metadata for m in make_reader(f).iter_metadata()}

@@ -145,21 +145,21 @@ def test_demo_episodes_up_to_max_plan_states():
 def interrupted_after(code, delay_s=1.0):
     """Runs `code` in a child interpreter, sends SIGINT after `delay_s`; returns (seconds from
     the signal to the child's exit, its stderr)."""
-    child = subprocess.Popen(
+    with subprocess.Popen(
         [sys.executable, "-c", "import silp, sys\nprint('ready', flush=True)\n" + textwrap.dedent(code)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-    )
-    assert child.stdout.readline().strip() == "ready"
-    time.sleep(delay_s)
-    assert child.poll() is None, "the call ended before the signal"
-    t0 = time.monotonic()
-    child.send_signal(signal.SIGINT)
-    try:
-        _, err = child.communicate(timeout=30)
-    finally:
-        child.kill()
+    ) as child:  # the pipes are closed whatever happens
+        try:
+            assert child.stdout.readline().strip() == "ready"
+            time.sleep(delay_s)
+            assert child.poll() is None, "the call ended before the signal"
+            t0 = time.monotonic()
+            child.send_signal(signal.SIGINT)
+            _, err = child.communicate(timeout=30)
+        finally:
+            child.kill()
     return time.monotonic() - t0, err, child.returncode
 
 

@@ -1,17 +1,27 @@
-//! Rollout logging to MCAP (Foxglove well-known schemas, JSON encoding).
+//! Rollout logging to MCAP (Foxglove well-known schemas and ROS 2 messages, JSON encoding).
 //!
 //! [`McapRolloutWriter`] writes episodes of a [`ReachEnv`] to an MCAP file that Foxglove
 //! opens as is: every channel has `message_encoding = "json"` and a hand-written JSON
 //! Schema (schema encoding `"jsonschema"`). The channels are listed in [`CHANNELS`]:
 //!
-//! | topic            | schema                 | when                           |
-//! |------------------|------------------------|--------------------------------|
-//! | `/scene`         | `foxglove.SceneUpdate` | once per episode, at its start |
-//! | `/arm`           | `foxglove.SceneUpdate` | once per step                  |
-//! | `/ee`            | `foxglove.PoseInFrame` | once per step                  |
-//! | `/joint_states`  | `silp.JointState`      | once per step                  |
-//! | `/step`          | `silp.Step`            | once per step                  |
-//! | `/episode`       | `silp.Episode`         | once per episode, at its end   |
+//! | topic                | schema                       | when                               |
+//! |----------------------|------------------------------|------------------------------------|
+//! | `/robot_description` | `std_msgs/msg/String`        | once, with the first `/scene`      |
+//! | `/scene`             | `foxglove.SceneUpdate`       | once per episode, at its start     |
+//! | `/arm`               | `foxglove.SceneUpdate`       | once per step                      |
+//! | `/tf`                | `foxglove.FrameTransforms`   | once per step                      |
+//! | `/ee`                | `foxglove.PoseInFrame`       | once per step                      |
+//! | `/joint_states`      | `sensor_msgs/msg/JointState` | once per step                      |
+//! | `/step`              | `silp.Step`                  | once per step                      |
+//! | `/episode`           | `silp.Episode`               | once per episode, at its end       |
+//!
+//! The arm can be drawn two ways. `/robot_description` carries the robot's URDF in standard
+//! geometry ([`silp_kin::RobotModel::display_urdf`]); Foxglove's 3D panel loads a
+//! `std_msgs/String` topic of that name as a URDF layer, and `/tf` places each of its links:
+//! one transform per link from its parent link (the URDF joint's origin turned by the joint
+//! angle), and `base` → the URDF's root link (identity). `/joint_states` has the layout of
+//! ROS 2's `sensor_msgs/msg/JointState` (the six angles, URDF names). `/arm` draws the same
+//! shapes as scene primitives, red on a step that collided.
 //!
 //! All geometry is in the robot base frame, frame id `"base"`. Per-step messages show the
 //! state after the step: `/arm` draws the shapes of [`crate::ArmCollision::placed_shapes`]
@@ -48,7 +58,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use serde_json::Value;
 use silp_kin::full_joints;
@@ -71,6 +81,10 @@ pub const TABLE_MARGIN: f64 = 0.2;
 /// Thickness (m) of the drawn table slab; its top face is the plane z = 0.
 pub const TABLE_THICKNESS: f64 = 0.02;
 
+/// Topic of the robot's URDF (once per file).
+pub const TOPIC_ROBOT_DESCRIPTION: &str = "/robot_description";
+/// Topic of the per-step link frames.
+pub const TOPIC_TF: &str = "/tf";
 /// Topic of the per-episode scene (table, obstacle, goal, start, workspace).
 pub const TOPIC_SCENE: &str = "/scene";
 /// Topic of the per-step arm collision shapes.
@@ -85,11 +99,13 @@ pub const TOPIC_STEP: &str = "/step";
 pub const TOPIC_EPISODE: &str = "/episode";
 
 /// Every channel written, as `(topic, schema name)`, in channel-id order.
-pub const CHANNELS: [(&str, &str); 6] = [
+pub const CHANNELS: [(&str, &str); 8] = [
+    (TOPIC_ROBOT_DESCRIPTION, "std_msgs/msg/String"),
     (TOPIC_SCENE, "foxglove.SceneUpdate"),
     (TOPIC_ARM, "foxglove.SceneUpdate"),
+    (TOPIC_TF, "foxglove.FrameTransforms"),
     (TOPIC_EE, "foxglove.PoseInFrame"),
-    (TOPIC_JOINT_STATES, "silp.JointState"),
+    (TOPIC_JOINT_STATES, "sensor_msgs/msg/JointState"),
     (TOPIC_STEP, "silp.Step"),
     (TOPIC_EPISODE, "silp.Episode"),
 ];
@@ -114,7 +130,7 @@ pub fn check_rollout_episodes(episodes: u64) -> Result<()> {
 pub struct RolloutStats {
     /// Episodes closed (one `/scene` and one `/episode` message each).
     pub episodes: u64,
-    /// Steps logged (one message each on `/arm`, `/ee`, `/joint_states`, `/step`).
+    /// Steps logged (one message each on `/arm`, `/tf`, `/ee`, `/joint_states`, `/step`).
     pub steps: u64,
     /// Closed episodes whose last step reached the goal.
     pub successes: u64,
@@ -138,8 +154,10 @@ struct OpenEpisode {
 /// Channel ids, indexed like [`CHANNELS`].
 #[derive(Clone, Copy, Debug)]
 struct Ids {
+    description: u16,
     scene: u16,
     arm: u16,
+    tf: u16,
     ee: u16,
     joints: u16,
     step: u16,
@@ -248,12 +266,14 @@ impl McapRolloutWriter {
                 .map_err(|e| output_error(&path, e))
         };
         let ids = Ids {
-            scene: channel(CHANNELS[0].0, CHANNELS[0].1, schema::scene_update())?,
-            arm: channel(CHANNELS[1].0, CHANNELS[1].1, schema::scene_update())?,
-            ee: channel(CHANNELS[2].0, CHANNELS[2].1, schema::pose_in_frame())?,
-            joints: channel(CHANNELS[3].0, CHANNELS[3].1, schema::joint_state())?,
-            step: channel(CHANNELS[4].0, CHANNELS[4].1, schema::step())?,
-            episode: channel(CHANNELS[5].0, CHANNELS[5].1, schema::episode())?,
+            description: channel(CHANNELS[0].0, CHANNELS[0].1, schema::string())?,
+            scene: channel(CHANNELS[1].0, CHANNELS[1].1, schema::scene_update())?,
+            arm: channel(CHANNELS[2].0, CHANNELS[2].1, schema::scene_update())?,
+            tf: channel(CHANNELS[3].0, CHANNELS[3].1, schema::frame_transforms())?,
+            ee: channel(CHANNELS[4].0, CHANNELS[4].1, schema::pose_in_frame())?,
+            joints: channel(CHANNELS[5].0, CHANNELS[5].1, schema::joint_state())?,
+            step: channel(CHANNELS[6].0, CHANNELS[6].1, schema::step())?,
+            episode: channel(CHANNELS[7].0, CHANNELS[7].1, schema::episode())?,
         };
         log::debug!("mcap rollout: writing {path}");
         guard.keep();
@@ -295,9 +315,10 @@ impl McapRolloutWriter {
             .map_err(|e| output_error(&self.path, e))
     }
 
-    /// Starts logging the episode `env` has just been reset to: writes its `/scene` and
-    /// returns the episode's index (0, 1, ...). An episode still open is closed first,
-    /// as by [`Self::end_episode`]. Errors if `env` was never reset.
+    /// Starts logging the episode `env` has just been reset to: writes its `/scene` (and,
+    /// for the file's first episode, `/robot_description` with `env`'s robot) and returns
+    /// the episode's index (0, 1, ...). An episode still open is closed first, as by
+    /// [`Self::end_episode`]. Errors if `env` was never reset.
     pub fn begin_episode(&mut self, env: &ReachEnv) -> Result<u64> {
         let ep = *env
             .episode()
@@ -305,6 +326,10 @@ impl McapRolloutWriter {
         self.end_episode()?;
         let tick = self.tick.map_or(0, |t| t + 1);
         let index = self.next_episode;
+        if index == 0 {
+            let urdf = env.robot().display_urdf();
+            self.emit(self.ids.description, tick, &RosString { data: &urdf })?;
+        }
         let cfg = env.config();
         let metadata = vec![
             KeyValue {
@@ -384,7 +409,7 @@ impl McapRolloutWriter {
     /// Logs one step of the open episode: `info` is what [`ReachEnv::step`] returned (its
     /// `action`, the one the step executed, is the logged action) and `env` the state
     /// after it. Writes
-    /// `/arm`, `/ee`, `/joint_states` and `/step`; when `info` ends the episode
+    /// `/arm`, `/tf`, `/ee`, `/joint_states` and `/step`; when `info` ends the episode
     /// (terminated or truncated) also `/episode`. Errors if no episode is open.
     pub fn log_step(&mut self, env: &ReachEnv, info: &StepInfo) -> Result<()> {
         let mut open = self.open.ok_or_else(|| {
@@ -434,6 +459,15 @@ impl McapRolloutWriter {
         )?;
 
         let robot = env.robot();
+        let links = robot.link_names();
+        let local = robot.link_transforms(&q6);
+        let mut transforms = Vec::with_capacity(links.len());
+        transforms.push(FrameTransform::new(tick, FRAME_ID, &links[0], &local[0]));
+        for k in 1..links.len() {
+            transforms.push(FrameTransform::new(tick, &links[k - 1], &links[k], &local[k]));
+        }
+        self.emit(self.ids.tf, tick, &FrameTransforms { transforms })?;
+
         let frames = robot.fk_frames(&q6);
         let rot = frames
             .get(robot.tcp_index())
@@ -446,9 +480,14 @@ impl McapRolloutWriter {
         self.emit(self.ids.ee, tick, &pose)?;
 
         let js = JointState {
-            timestamp: Time::at(tick),
+            header: Header {
+                stamp: RosTime::at(tick),
+                frame_id: "",
+            },
             name: robot.joint_names(),
             position: q6,
+            velocity: [],
+            effort: [],
         };
         self.emit(self.ids.joints, tick, &js)?;
 
@@ -614,11 +653,12 @@ const WORKSPACE_COLOR: Color = Color {
     b: 0.6,
     a: 1.0,
 };
+/// The arm's colour, the one the display URDF gives it.
 const ARM_COLOR: Color = Color {
-    r: 0.95,
-    g: 0.6,
-    b: 0.1,
-    a: 0.85,
+    r: silp_kin::DISPLAY_RGBA[0],
+    g: silp_kin::DISPLAY_RGBA[1],
+    b: silp_kin::DISPLAY_RGBA[2],
+    a: silp_kin::DISPLAY_RGBA[3],
 };
 const ARM_COLLIDED_COLOR: Color = Color {
     r: 0.9,
@@ -892,12 +932,74 @@ struct PoseInFrame {
     pose: Pose,
 }
 
-/// `silp.JointState`.
+/// `foxglove.FrameTransform`: the pose of `child_frame_id` in `parent_frame_id`.
+#[derive(Clone, Debug, Serialize)]
+struct FrameTransform<'a> {
+    timestamp: Time,
+    parent_frame_id: &'a str,
+    child_frame_id: &'a str,
+    translation: Vec3,
+    rotation: Quat,
+}
+
+impl<'a> FrameTransform<'a> {
+    fn new(tick: u64, parent: &'a str, child: &'a str, pose: &Isometry3<f64>) -> Self {
+        let t = pose.translation.vector;
+        let p = Pose::new(&[t.x, t.y, t.z], &pose.rotation);
+        Self {
+            timestamp: Time::at(tick),
+            parent_frame_id: parent,
+            child_frame_id: child,
+            translation: p.position,
+            rotation: p.orientation,
+        }
+    }
+}
+
+/// `foxglove.FrameTransforms`.
+#[derive(Clone, Debug, Serialize)]
+struct FrameTransforms<'a> {
+    transforms: Vec<FrameTransform<'a>>,
+}
+
+/// ROS 2 `builtin_interfaces/msg/Time`.
+#[derive(Clone, Copy, Debug, Serialize)]
+struct RosTime {
+    sec: u64,
+    nanosec: u64,
+}
+
+impl RosTime {
+    fn at(tick: u64) -> Self {
+        let t = Time::at(tick);
+        Self {
+            sec: t.sec,
+            nanosec: t.nsec,
+        }
+    }
+}
+
+/// ROS 2 `std_msgs/msg/Header`.
+#[derive(Clone, Copy, Debug, Serialize)]
+struct Header {
+    stamp: RosTime,
+    frame_id: &'static str,
+}
+
+/// ROS 2 `sensor_msgs/msg/JointState` (no velocities or efforts: the env is kinematic).
 #[derive(Clone, Copy, Debug, Serialize)]
 struct JointState<'a> {
-    timestamp: Time,
+    header: Header,
     name: &'a [String],
     position: [f64; 6],
+    velocity: [f64; 0],
+    effort: [f64; 0],
+}
+
+/// ROS 2 `std_msgs/msg/String`.
+#[derive(Clone, Copy, Debug, Serialize)]
+struct RosString<'a> {
+    data: &'a str,
 }
 
 /// `silp.Step`.
@@ -1160,16 +1262,61 @@ mod schema {
         json!({"type": "boolean", "description": desc})
     }
 
-    /// `silp.JointState`: the six UR5e joint angles (gripper-down expansion).
+    /// `sensor_msgs/msg/JointState` (ROS 2 field layout): the six joint angles after a step.
     pub(super) fn joint_state() -> Value {
-        object(
-            "silp.JointState",
-            "The six joint angles of the arm after a step",
+        let stamp = object(
+            "builtin_interfaces/msg/Time",
+            "Time since the start of the log",
             json!({
-                "timestamp": time(),
+                "sec": {"type": "integer", "minimum": 0},
+                "nanosec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
+            }),
+        );
+        let header = object(
+            "std_msgs/msg/Header",
+            "Stamp and frame of the message",
+            json!({"stamp": stamp, "frame_id": {"type": "string", "description": "Unused (joint states have no frame)"}}),
+        );
+        let numbers = |desc: &str| json!({"type": "array", "items": {"type": "number"}, "description": desc});
+        object(
+            "sensor_msgs/msg/JointState",
+            "The six joint angles of the arm after a step (the env is kinematic: no velocities or efforts)",
+            json!({
+                "header": header,
                 "name": {"type": "array", "items": {"type": "string"}, "minItems": 6, "maxItems": 6, "description": "Joint names, URDF order"},
                 "position": {"type": "array", "items": {"type": "number"}, "minItems": 6, "maxItems": 6, "description": "Joint angles (rad)"},
+                "velocity": numbers("Always empty"),
+                "effort": numbers("Always empty"),
             }),
+        )
+    }
+
+    /// `std_msgs/msg/String`.
+    pub(super) fn string() -> Value {
+        object(
+            "std_msgs/msg/String",
+            "A string (here: the robot's URDF)",
+            json!({"data": {"type": "string", "description": "The text"}}),
+        )
+    }
+
+    /// `foxglove.FrameTransforms`.
+    pub(super) fn frame_transforms() -> Value {
+        let transform = object(
+            "foxglove.FrameTransform",
+            "A transform between two reference frames in 3D space",
+            json!({
+                "timestamp": time(),
+                "parent_frame_id": {"type": "string", "description": "Name of the parent frame"},
+                "child_frame_id": {"type": "string", "description": "Name of the child frame"},
+                "translation": vector3("Translation component of the transform"),
+                "rotation": quaternion(),
+            }),
+        );
+        object(
+            "foxglove.FrameTransforms",
+            "An array of FrameTransform messages",
+            json!({"transforms": array(transform, "Array of transforms")}),
         )
     }
 

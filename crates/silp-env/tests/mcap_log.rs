@@ -15,7 +15,8 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 use silp_env::mcap_log::{
     McapRolloutWriter, RolloutStats, CHANNELS, MESSAGE_ENCODING, SCHEMA_ENCODING, TICK_NS,
-    TOPIC_ARM, TOPIC_EE, TOPIC_EPISODE, TOPIC_JOINT_STATES, TOPIC_SCENE, TOPIC_STEP,
+    TOPIC_ARM, TOPIC_EE, TOPIC_EPISODE, TOPIC_JOINT_STATES, TOPIC_ROBOT_DESCRIPTION, TOPIC_SCENE,
+    TOPIC_STEP, TOPIC_TF,
 };
 use silp_env::{EnvConfig, EnvError, ReachEnv, TaskId};
 
@@ -85,7 +86,7 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
     let steps: u64 = lengths.iter().sum();
     assert_eq!(stats.episodes, 3);
     assert_eq!(stats.steps, steps);
-    assert_eq!(stats.messages, 2 * 3 + 4 * steps);
+    assert_eq!(stats.messages, 1 + 2 * 3 + 5 * steps);
 
     let bytes = std::fs::read(&file.0).unwrap();
     let summary = mcap::Summary::read(&bytes)
@@ -129,9 +130,11 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
         assert_eq!(schema["type"], "object");
     }
     let expected: HashMap<&str, u64> = HashMap::from([
+        (TOPIC_ROBOT_DESCRIPTION, 1),
         (TOPIC_SCENE, 3),
         (TOPIC_EPISODE, 3),
         (TOPIC_ARM, steps),
+        (TOPIC_TF, steps),
         (TOPIC_EE, steps),
         (TOPIC_JOINT_STATES, steps),
         (TOPIC_STEP, steps),
@@ -150,6 +153,9 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
     let mut last_time = 0;
     let mut step_msgs = Vec::new();
     let mut episode_msgs = Vec::new();
+    let robot = silp_kin::RobotModel::default();
+    // The TCP position the last /tf gives, by chaining its transforms from `base`.
+    let mut tf_tcp: Option<(u64, [f64; 3])> = None;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         assert!(m.log_time >= last_time, "log time never goes back");
@@ -160,7 +166,9 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
         let want_keys: &[&str] = match topic.as_str() {
             "/scene" | "/arm" => &["deletions", "entities"],
             "/ee" => &["frame_id", "pose", "timestamp"],
-            "/joint_states" => &["name", "position", "timestamp"],
+            "/joint_states" => &["effort", "header", "name", "position", "velocity"],
+            "/tf" => &["transforms"],
+            "/robot_description" => &["data"],
             "/step" => &[
                 "action",
                 "collided",
@@ -230,10 +238,60 @@ fn rollout_reads_back_with_its_channels_schemas_and_counts() {
                 let zz = 1.0 - 2.0 * (x * x + y * y);
                 assert!((zz + 1.0).abs() < 1e-9, "gripper points down: R_zz = {zz}");
                 assert!((x * x + y * y + z * z + w * w - 1.0).abs() < 1e-9);
+                let (at, tcp) = tf_tcp.expect("/tf before /ee");
+                assert_eq!(at, m.log_time);
+                for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                    let ee = v["pose"]["position"][axis].as_f64().unwrap();
+                    assert!((ee - tcp[k]).abs() < 1e-9, "/tf chain ends at /ee");
+                }
             }
             "/joint_states" => {
-                assert_eq!(v["name"].as_array().unwrap().len(), 6);
+                let names: Vec<&str> = v["name"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|n| n.as_str().unwrap())
+                    .collect();
+                assert_eq!(names, robot.joint_names());
                 assert_eq!(v["position"].as_array().unwrap().len(), 6);
+                let stamp = &v["header"]["stamp"];
+                assert_eq!(
+                    stamp["sec"].as_u64().unwrap() * 1_000_000_000
+                        + stamp["nanosec"].as_u64().unwrap(),
+                    m.log_time
+                );
+            }
+            "/robot_description" => {
+                let urdf = v["data"].as_str().unwrap();
+                assert_eq!(urdf, robot.display_urdf());
+                assert!(!urdf.contains("capsule"));
+            }
+            "/tf" => {
+                // One transform per link, each from its parent (`base` for the root);
+                // chained from `base` they put the TCP where /ee says.
+                let ts = v["transforms"].as_array().unwrap();
+                assert_eq!(ts.len(), robot.link_names().len());
+                let mut parent = "base".to_string();
+                let mut pose = nalgebra::Isometry3::<f64>::identity();
+                for (t, link) in ts.iter().zip(robot.link_names()) {
+                    assert_eq!(t["parent_frame_id"], parent.as_str());
+                    assert_eq!(t["child_frame_id"], link.as_str());
+                    let (tr, q) = (&t["translation"], &t["rotation"]);
+                    let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
+                    pose *= nalgebra::Isometry3::from_parts(
+                        nalgebra::Translation3::new(f(tr, "x"), f(tr, "y"), f(tr, "z")),
+                        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                            f(q, "w"),
+                            f(q, "x"),
+                            f(q, "y"),
+                            f(q, "z"),
+                        )),
+                    );
+                    parent = link.clone();
+                }
+                assert_eq!(parent, "tcp");
+                let p = pose.translation.vector;
+                tf_tcp = Some((m.log_time, [p.x, p.y, p.z]));
             }
             "/step" => step_msgs.push(v),
             "/episode" => episode_msgs.push(v),
@@ -310,7 +368,7 @@ fn episode_stopped_early_is_closed_by_finish() {
     let stats = log.finish().unwrap();
     assert_eq!(
         (stats.episodes, stats.steps, stats.messages),
-        (1, 3, 2 + 4 * 3)
+        (1, 3, 3 + 5 * 3)
     );
     let bytes = std::fs::read(&file.0).unwrap();
     let ep: Vec<Value> = mcap::MessageStream::new(&bytes)

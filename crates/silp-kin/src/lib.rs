@@ -16,6 +16,7 @@
 //! ```
 
 mod dh;
+mod display_urdf;
 mod error;
 mod gripper_down;
 mod ik;
@@ -24,6 +25,7 @@ mod model;
 mod transition;
 
 pub use dh::{dh_flange_pose, dh_transform, UR5E_A, UR5E_ALPHA, UR5E_D};
+pub use display_urdf::DISPLAY_RGBA;
 pub use error::{check_finite, KinError, Result};
 pub use gripper_down::{full_joints, WRIST2_DOWN, WRIST3_FIXED};
 pub use ik::{wrap_angle, IkSolution};

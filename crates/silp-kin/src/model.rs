@@ -80,6 +80,8 @@ pub struct RobotModel {
     /// For link `k > 0`: the fixed transform from link `k−1` to the joint frame, and the
     /// index of the revolute joint (0..6) that turns it, if any.
     parents: Vec<(Isometry3<f64>, Option<usize>)>,
+    /// For link `k > 0`: the name of the URDF joint (revolute or fixed) that ends at it.
+    chain_joints: Vec<String>,
     joint_names: Vec<String>,
     limits: [JointLimit; 6],
     colliders: Vec<Collider>,
@@ -144,6 +146,7 @@ impl RobotModel {
         }
         let mut link_names = vec![roots[0].to_string()];
         let mut parents = vec![(Isometry3::identity(), None)];
+        let mut chain_joints = vec![String::new()];
         let mut joint_names = Vec::new();
         let mut limits = Vec::new();
         let mut joint_origins = Vec::new();
@@ -201,6 +204,7 @@ impl RobotModel {
                 }
             };
             parents.push((origin, rev));
+            chain_joints.push(j.name.clone());
             link_names.push(j.child.link.clone());
         }
         if joint_names.len() != 6 {
@@ -336,6 +340,7 @@ impl RobotModel {
         Ok(Self {
             link_names,
             parents,
+            chain_joints,
             joint_names,
             limits,
             colliders,
@@ -396,6 +401,30 @@ impl RobotModel {
             }
         }
         Ok(m)
+    }
+
+    /// The joint that ends at link `k` (`0 < k <` number of links): its URDF name, its
+    /// fixed origin in link `k − 1`, and the index (0..6) of the revolute joint that turns
+    /// link `k` about its z axis, `None` for a fixed joint. `None` for the root and past
+    /// the end.
+    pub fn chain_joint(&self, k: usize) -> Option<(&str, &Isometry3<f64>, Option<usize>)> {
+        if k == 0 {
+            return None;
+        }
+        let (origin, rev) = self.parents.get(k)?;
+        Some((self.chain_joints[k].as_str(), origin, *rev))
+    }
+
+    /// The pose of every link frame in its parent's (link `k − 1`; identity for the root)
+    /// for six joint angles, as `/tf` publishes them: `fk_frames` is their running product.
+    pub fn link_transforms(&self, q: &[f64; 6]) -> Vec<Isometry3<f64>> {
+        self.parents
+            .iter()
+            .map(|(origin, rev)| match rev {
+                Some(j) => origin * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[*j]),
+                None => *origin,
+            })
+            .collect()
     }
 
     /// Forward kinematics of every link frame for six joint angles, into `out`

@@ -1,5 +1,6 @@
 //! Integration tests of silp-kin: one binary, one module per concept.
 #![allow(clippy::unwrap_used, reason = "tests fail loudly on errors")]
+mod display_urdf;
 mod fk;
 mod ik;
 mod jacobian;

@@ -102,11 +102,17 @@ mod fuzz {
         "<link name=\"tcp\"/>", "<joint", "revolute", "fixed", "continuous",
     ];
 
+    /// The largest char boundary of `s` at or below `i` (`str::floor_char_boundary` needs
+    /// Rust 1.91; the MSRV is 1.85).
+    fn floor_boundary(s: &str, i: usize) -> usize {
+        (0..=i.min(s.len())).rev().find(|&k| s.is_char_boundary(k)).unwrap_or(0)
+    }
+
     fn mutate(text: &str, edits: &[(usize, usize, usize)]) -> String {
         let mut s = text.to_string();
         for &(at, len, token) in edits {
-            let start = s.floor_char_boundary(at % (s.len() + 1));
-            let end = s.floor_char_boundary((start + len % 40).min(s.len()));
+            let start = floor_boundary(&s, at % (s.len() + 1));
+            let end = floor_boundary(&s, (start + len % 40).min(s.len()));
             s.replace_range(start..end, TOKENS[token % TOKENS.len()]);
         }
         s
