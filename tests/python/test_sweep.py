@@ -103,6 +103,7 @@ def test_sweep_finishes_runs_with_a_validation_set(tmp_path):
     assert p.returncode == 0 and "skipped (already finished at epoch 2)" in p.stdout, p.stdout + p.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed (pip install 'silp[ray]')")
 def test_ray_backend_finishes_the_same_runs(local_sweep, tmp_path):
     # Ray runs in the sweep's own process (a subprocess here), so none of its warnings reach pytest.
@@ -127,6 +128,7 @@ def test_ray_backend_without_ray_says_how_to_install(tmp_path):
     assert p.returncode == 2 and "silp[ray]" in p.stderr and "pip install ray" in p.stderr
 
 
+@pytest.mark.slow
 def test_cut_off_run_is_resumed_not_restarted(tmp_path):
     one = ["--tasks", "2", "--algos", "ddpg", "--methods", "her", "--seeds", "1"]
     assert sweep(tmp_path, *one, *TINY).returncode == 0
@@ -143,6 +145,7 @@ def test_cut_off_run_is_resumed_not_restarted(tmp_path):
     assert again[:2] == first  # the first two epochs (wall times included) come from the checkpoint
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_continues_from_checkpoint(tmp_path):
     budget = [*TINY, "--epochs", "12", "--updates-per-epoch", "100", "--checkpoint-every", "1", "--eval-every", "4"]
     one = ["--tasks", "2", "--algos", "sac", "--methods", "baseline", "--seeds", "1"]

@@ -541,6 +541,7 @@ def test_actor_ema_is_the_polyak_average_of_the_actors_steps(algo):
         agent.act(obs, True, rng, agent.actor_emas[0])
 
 
+@pytest.mark.slow
 def test_actor_ema_runs_train_as_without_and_export_the_average(tmp_path):
     from trainer.checkpoint import load_actor, load_agent
 
@@ -566,6 +567,7 @@ def test_actor_ema_runs_train_as_without_and_export_the_average(tmp_path):
     assert p.returncode != 0 and "actor_ema" in p.stderr
 
 
+@pytest.mark.slow
 def test_validation_set_selects_the_exported_policy(tmp_path):
     """With a validation set, each row's ``select/...`` columns name the candidate (actor or
     average) with the best validation success up to that row (the later on ties) and repeat
@@ -669,6 +671,7 @@ def test_clean_success_is_a_reach_without_a_collision():
     assert 0 < clean < reached  # both kinds of reach occur, so the two rates are told apart
 
 
+@pytest.mark.slow
 def test_snapshots_hold_every_evaluated_policy(tmp_path):
     """``--snapshots``: each evaluation writes the actor and each average to
     ``snapshots/e<epoch>_<policy>.safetensors``; a snapshot evaluated again gives its row's
@@ -702,6 +705,7 @@ def test_snapshots_hold_every_evaluated_policy(tmp_path):
     torch.testing.assert_close(last(x), load_actor(run / "actor.safetensors")(x), atol=0, rtol=0)
 
 
+@pytest.mark.slow
 def test_test_set_runs_every_final_policy_once(tmp_path):
     """``--test-episodes``: after the last epoch the actor, each average and the selected
     policy run once on a test set of their own seed; the numbers land in the last row only,
@@ -740,6 +744,7 @@ def test_test_set_runs_every_final_policy_once(tmp_path):
     assert f"| {100 * float(rows[-1]['test_ema0.5/success_rate']):.1f} |" in table.split("average, rate 0.5")[1].splitlines()[0], table
 
 
+@pytest.mark.slow
 def test_killed_and_resumed_run_matches_unbroken(tmp_path):
     train(tmp_path / "full", "--method", "her", "--algo", "ddpg")
     # "Kill" after epoch 2 (the checkpoint), then resume to epoch 4.
@@ -814,6 +819,7 @@ def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
         Agent(TrainConfig(hidden=(16, 16)), torch.device("cpu"))  # fp32 never warns
 
 
+@pytest.mark.slow
 def test_resume_rejects_other_config_and_corrupt_files(tmp_path):
     train(tmp_path, "--method", "baseline", "--epochs", "2")
     p = train(tmp_path, "--method", "baseline", "--gamma", "0.9", "--resume", check=False)
@@ -826,6 +832,7 @@ def test_resume_rejects_other_config_and_corrupt_files(tmp_path):
     assert p.returncode != 0 and "--resume" in p.stderr
 
 
+@pytest.mark.slow
 def test_a_restart_without_checkpoint_keeps_the_earlier_metrics(tmp_path):
     train(tmp_path, "--method", "baseline", "--epochs", "2")
     run = tmp_path / "task2_sac_baseline_s0"
