@@ -60,6 +60,8 @@ def plan_demos_batch(
     seed: int = 0,
     finish_radius: float = 0.0,
     finish_max_actions: int = 4,
+    tool_length: float | None = None,
+    urdf: str | PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Plans SILP demonstrations (paper Alg. 1) for a batch of episodes in one call."""
 
@@ -71,6 +73,8 @@ def prm_plan(
     k: int = 10,
     resolution: float = 0.02,
     seed: int = 0,
+    tool_length: float | None = None,
+    urdf: str | PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """The PRM baseline: roadmap of ``samples`` configurations, A* from start to goal."""
 

@@ -48,6 +48,41 @@ def test_demos_replay_through_f_s_and_rewards_match(strategy):
     assert set(out["source"]) <= {"planned", "raw_segment", "empty"}
 
 
+def test_planners_plan_for_the_envs_tool_length_and_urdf(tmp_path):
+    """States from an env with a 0.30 m tool: planned with tool_length=0.30 the demos replay
+    through that robot's f_s; the planner of the shipped 0.235 m tool refuses them (their
+    TCP is 6.5 cm from its FK)."""
+    env = silp.Env(task=2, seed=4, max_steps=40, tool_length=0.30)
+    rng = np.random.default_rng(4)
+    eps = []
+    for _ in range(4):
+        s = [env.reset()]
+        while True:
+            st, _, term, trunc, *_ = env.step(rng.uniform(-1, 1, 3))
+            s.append(st)
+            if term or trunc:
+                break
+        eps.append(np.array(s))
+    states, offsets = pack(eps)
+    out = silp.plan_demos_batch(states, offsets, tool_length=0.30)
+    assert len(out["rew"]) > 0
+    long_tool = silp.Robot(tool_length=0.30)
+    np.testing.assert_allclose(long_tool.f_s(out["obs"], out["act"]), out["next_obs"], atol=1e-9)
+    with pytest.raises(silp.InvalidInputError, match=r"0\.06499"):
+        silp.plan_demos_batch(states, offsets)
+    # The same keywords pick the robot of prm_plan, and a missing URDF is named.
+    ep = env.episode
+    found = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=300, tool_length=0.30)
+    assert found["outcome"] == "found"
+    np.testing.assert_allclose(long_tool.tcp(found["waypoints"][-1]), ep["goal"], atol=1e-6)
+    shipped = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=300)
+    assert np.linalg.norm(long_tool.tcp(shipped["waypoints"][-1]) - ep["goal"]) > 0.06
+    with pytest.raises(silp.UrdfNotFoundError, match="nowhere.urdf"):
+        silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], urdf=tmp_path / "nowhere.urdf")
+    with pytest.raises(silp.InvalidConfigError):
+        silp.plan_demos_batch(states, offsets, tool_length=-1.0)
+
+
 def test_goal_completion_segments_replay_and_end_at_the_real_goal():
     eps, _ = rollouts(8, seed=2)
     for e in eps:  # a goal 7 cm above the middle state: some visited states lie near it

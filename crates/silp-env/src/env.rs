@@ -143,8 +143,9 @@ impl EnvConfig {
         Ok(())
     }
 
-    /// Loads the robot and prepares the collision shapes this config asks for.
-    pub fn build_arm(&self) -> Result<ArmCollision> {
+    /// Loads the robot this config asks for: `urdf` (default: the shipped UR5e) with its
+    /// tool made `tool_length` long where set.
+    pub fn build_robot(&self) -> Result<RobotModel> {
         self.validate()?;
         let mut robot = match &self.urdf {
             Some(p) => RobotModel::from_urdf_file(p)?,
@@ -153,7 +154,12 @@ impl EnvConfig {
         if let Some(t) = self.tool_length {
             robot = robot.with_tool_length(t)?;
         }
-        ArmCollision::new(&robot)
+        Ok(robot)
+    }
+
+    /// Loads the robot and prepares the collision shapes this config asks for.
+    pub fn build_arm(&self) -> Result<ArmCollision> {
+        ArmCollision::new(&self.build_robot()?)
     }
 }
 

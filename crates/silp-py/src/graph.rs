@@ -22,6 +22,23 @@ fn default_robot() -> &'static RobotModel {
     ROBOT.get_or_init(RobotModel::default)
 }
 
+/// The robot of `urdf` / `tool_length` (the keywords of `Env`), or `None` when both are
+/// unset: the shipped model, which the callers keep loaded once.
+fn custom_robot(
+    tool_length: Option<f64>,
+    urdf: Option<std::path::PathBuf>,
+) -> PyResult<Option<RobotModel>> {
+    if tool_length.is_none() && urdf.is_none() {
+        return Ok(None);
+    }
+    let cfg = silp_env::EnvConfig {
+        tool_length,
+        urdf,
+        ..silp_env::EnvConfig::default()
+    };
+    cfg.build_robot().map(Some).map_err(crate::errors::env_err)
+}
+
 fn source_name(s: DemoSource) -> &'static str {
     match s {
         DemoSource::Planned => "planned",
@@ -49,6 +66,7 @@ fn source_name(s: DemoSource) -> &'static str {
 ///         state within this distance (m) of the real goal, the collision-checked straight
 ///         joint-space move into it, appended after the episode's demo; 0 turns them off.
 ///     finish_max_actions: longest goal-completion segment, in actions.
+///     tool_length, urdf: the robot, as for `Env` (plan for the env that made `states`).
 ///
 /// Returns:
 ///     dict of arrays: obs (N, 15), act (N, 3), rew (N,), next_obs (N, 15), done (N,),
@@ -58,7 +76,7 @@ fn source_name(s: DemoSource) -> &'static str {
 /// Raises:
 ///     ShapeError, NonFiniteError, UnknownNameError, InvalidConfigError, InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=None, seed=0, finish_radius=0.0, finish_max_actions=4))]
+#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=None, seed=0, finish_radius=0.0, finish_max_actions=4, tool_length=None, urdf=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan_demos_batch<'py>(
     py: Python<'py>,
@@ -73,6 +91,8 @@ pub fn plan_demos_batch<'py>(
     #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
     finish_radius: f64,
     #[pyo3(from_py_with = crate::ints::finish_max_actions)] finish_max_actions: usize,
+    tool_length: Option<f64>,
+    urdf: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let strategy: HindsightStrategy = strategy.parse().map_err(graph_err)?;
     let s = as_f64(states, "states")?;
@@ -113,7 +133,9 @@ pub fn plan_demos_batch<'py>(
         }),
         ..SilpPlanConfig::default()
     };
-    let planner = SilpPlanner::new(default_robot(), cfg).map_err(graph_err)?;
+    let robot = custom_robot(tool_length, urdf)?;
+    let planner =
+        SilpPlanner::new(robot.as_ref().unwrap_or(default_robot()), cfg).map_err(graph_err)?;
     let mut signals = SignalCheck::new();
     let (batch, plans) = py
         .detach(|| {
@@ -188,13 +210,14 @@ fn default_arm() -> PyResult<&'static ArmCollision> {
 ///     k: neighbours per node.
 ///     resolution: joint-space collision-check resolution of edges (rad).
 ///     seed: sampling seed.
+///     tool_length, urdf: the robot, as for `Env`.
 ///
 /// Returns:
 ///     dict: outcome ("found", "no_path", "start_invalid", "goal_unreachable",
 ///     "goal_invalid"), waypoints (K, 3), actions (M, 3) (the path split into valid
 ///     actions), cost, nodes, edges, build_s, query_s.
 #[pyfunction]
-#[pyo3(signature = (start_joints, obstacle, goal, samples=100, k=10, resolution=0.02, seed=0))]
+#[pyo3(signature = (start_joints, obstacle, goal, samples=100, k=10, resolution=0.02, seed=0, tool_length=None, urdf=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn prm_plan<'py>(
     py: Python<'py>,
@@ -205,9 +228,18 @@ pub fn prm_plan<'py>(
     #[pyo3(from_py_with = crate::ints::k)] k: usize,
     resolution: f64,
     #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
+    tool_length: Option<f64>,
+    urdf: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ep = crate::env::parse_episode(start_joints, obstacle, goal)?;
-    let arm = default_arm()?;
+    let owned;
+    let arm = match custom_robot(tool_length, urdf)? {
+        None => default_arm()?,
+        Some(robot) => {
+            owned = ArmCollision::new(&robot).map_err(crate::errors::env_err)?;
+            &owned
+        }
+    };
     let cfg = PrmConfig {
         samples,
         k,
