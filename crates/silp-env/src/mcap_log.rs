@@ -464,7 +464,12 @@ impl McapRolloutWriter {
         let mut transforms = Vec::with_capacity(links.len());
         transforms.push(FrameTransform::new(tick, FRAME_ID, &links[0], &local[0]));
         for k in 1..links.len() {
-            transforms.push(FrameTransform::new(tick, &links[k - 1], &links[k], &local[k]));
+            transforms.push(FrameTransform::new(
+                tick,
+                &links[k - 1],
+                &links[k],
+                &local[k],
+            ));
         }
         self.emit(self.ids.tf, tick, &FrameTransforms { transforms })?;
 
@@ -1277,7 +1282,8 @@ mod schema {
             "Stamp and frame of the message",
             json!({"stamp": stamp, "frame_id": {"type": "string", "description": "Unused (joint states have no frame)"}}),
         );
-        let numbers = |desc: &str| json!({"type": "array", "items": {"type": "number"}, "description": desc});
+        let numbers =
+            |desc: &str| json!({"type": "array", "items": {"type": "number"}, "description": desc});
         object(
             "sensor_msgs/msg/JointState",
             "The six joint angles of the arm after a step (the env is kinematic: no velocities or efforts)",

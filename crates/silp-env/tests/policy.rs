@@ -238,7 +238,10 @@ mod fuzz {
     fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
         if let Ok(mut p) = NativePolicy::from_bytes(bytes, "fuzz.safetensors") {
             if let Ok(out) = p.act(&[0.1; 15]) {
-                prop_assert!(out.iter().all(|a| a.is_finite() && a.abs() <= 1.0), "{out:?}");
+                prop_assert!(
+                    out.iter().all(|a| a.is_finite() && a.abs() <= 1.0),
+                    "{out:?}"
+                );
             }
         }
         Ok(())

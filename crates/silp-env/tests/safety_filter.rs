@@ -238,7 +238,13 @@ fn bad_settings_and_inputs_are_errors() {
     })
     .unwrap_err();
     assert!(
-        matches!(e, silp_env::EnvError::InvalidConfig { field: "safety margin", .. }),
+        matches!(
+            e,
+            silp_env::EnvError::InvalidConfig {
+                field: "safety margin",
+                ..
+            }
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("activation distance"), "{e}");

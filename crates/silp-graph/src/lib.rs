@@ -57,8 +57,8 @@ pub use planner::{
     EE_TOLERANCE, MAX_PLAN_STATES,
 };
 pub use prm::{
-    prm_actions, PrmConfig, PrmOutcome, PrmPath, PrmPlanner, PrmQuery, PrmStats, MAX_PRM_EDGES,
-    MAX_PRM_K, MAX_PRM_SAMPLES, MIN_PRM_RESOLUTION, INTERRUPT_EVERY,
+    prm_actions, PrmConfig, PrmOutcome, PrmPath, PrmPlanner, PrmQuery, PrmStats, INTERRUPT_EVERY,
+    MAX_PRM_EDGES, MAX_PRM_K, MAX_PRM_SAMPLES, MIN_PRM_RESOLUTION,
 };
 pub use relabel::{relabel_path, Relabelled, ACTION_TOL};
 pub use roadmap::{LazyStats, Roadmap, DEFAULT_D};

@@ -180,11 +180,21 @@ fn episodes_longer_than_max_plan_states_are_rejected() {
         .plan_batch(&long, &[0, MAX_PLAN_STATES + 1], None)
         .unwrap_err();
     assert!(
-        matches!(e, GraphError::InvalidConfig { field: "states", .. }),
+        matches!(
+            e,
+            GraphError::InvalidConfig {
+                field: "states",
+                ..
+            }
+        ),
         "{e}"
     );
     let (_, plans) = planner
-        .plan_batch(&long[..MAX_PLAN_STATES * STATE_DIM], &[0, MAX_PLAN_STATES], None)
+        .plan_batch(
+            &long[..MAX_PLAN_STATES * STATE_DIM],
+            &[0, MAX_PLAN_STATES],
+            None,
+        )
         .unwrap();
     assert_eq!(plans[0].states, MAX_PLAN_STATES);
 }

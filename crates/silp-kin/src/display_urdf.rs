@@ -49,8 +49,8 @@ fn pieces(shape: &LinkShape) -> Vec<(Isometry3<f64>, String)> {
             let ball = format!(r#"<sphere radius="{radius}"/>"#);
             let mut out = vec![(at(a), ball.clone())];
             if len > 0.0 {
-                let rot = UnitQuaternion::rotation_between(&Vector3::z(), &axis)
-                    .unwrap_or_else(|| {
+                let rot =
+                    UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
                         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
                     });
                 let mid = nalgebra::center(a, b);
@@ -84,7 +84,10 @@ impl RobotModel {
         // Writing to a String cannot fail.
         let _ = writeln!(x, r#"<?xml version="1.0"?>"#);
         let _ = writeln!(x, r#"<robot name="silp_display">"#);
-        let _ = writeln!(x, r#"  <material name="silp_arm"><color rgba="{r} {g} {b} {a}"/></material>"#);
+        let _ = writeln!(
+            x,
+            r#"  <material name="silp_arm"><color rgba="{r} {g} {b} {a}"/></material>"#
+        );
         for (k, name) in names.iter().enumerate() {
             let _ = writeln!(x, r#"  <link name="{}">"#, escape(name));
             for c in self.colliders().iter().filter(|c| c.link == k) {
@@ -94,7 +97,10 @@ impl RobotModel {
                         x,
                         r#"    <visual>{o}<geometry>{geometry}</geometry><material name="silp_arm"/></visual>"#
                     );
-                    let _ = writeln!(x, "    <collision>{o}<geometry>{geometry}</geometry></collision>");
+                    let _ = writeln!(
+                        x,
+                        "    <collision>{o}<geometry>{geometry}</geometry></collision>"
+                    );
                 }
             }
             let _ = writeln!(x, "  </link>");

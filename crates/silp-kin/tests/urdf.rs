@@ -98,14 +98,33 @@ mod fuzz {
 
     /// Replacement tokens that stress the number and attribute parsers.
     const TOKENS: &[&str] = &[
-        "nan", "inf", "-inf", "1e999", "-0", "", "\"", "<", "/>", "0 0", "1 2 3 4", "é", "\u{0}",
-        "<link name=\"tcp\"/>", "<joint", "revolute", "fixed", "continuous",
+        "nan",
+        "inf",
+        "-inf",
+        "1e999",
+        "-0",
+        "",
+        "\"",
+        "<",
+        "/>",
+        "0 0",
+        "1 2 3 4",
+        "é",
+        "\u{0}",
+        "<link name=\"tcp\"/>",
+        "<joint",
+        "revolute",
+        "fixed",
+        "continuous",
     ];
 
     /// The largest char boundary of `s` at or below `i` (`str::floor_char_boundary` needs
     /// Rust 1.91; the MSRV is 1.85).
     fn floor_boundary(s: &str, i: usize) -> usize {
-        (0..=i.min(s.len())).rev().find(|&k| s.is_char_boundary(k)).unwrap_or(0)
+        (0..=i.min(s.len()))
+            .rev()
+            .find(|&k| s.is_char_boundary(k))
+            .unwrap_or(0)
     }
 
     fn mutate(text: &str, edits: &[(usize, usize, usize)]) -> String {

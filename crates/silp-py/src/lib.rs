@@ -36,7 +36,10 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_NUM_ENVS", silp_env::MAX_NUM_ENVS)?;
     m.add("MAX_EPISODE_STEPS", silp_env::MAX_EPISODE_STEPS)?;
     m.add("MAX_RECOVERY_TRIES", silp_env::MAX_RECOVERY_TRIES)?;
-    m.add("MAX_ROLLOUT_EPISODES", silp_env::mcap_log::MAX_ROLLOUT_EPISODES)?;
+    m.add(
+        "MAX_ROLLOUT_EPISODES",
+        silp_env::mcap_log::MAX_ROLLOUT_EPISODES,
+    )?;
     m.add("MAX_PRM_SAMPLES", silp_graph::MAX_PRM_SAMPLES)?;
     m.add("MAX_PRM_K", silp_graph::MAX_PRM_K)?;
     m.add("MAX_PRM_EDGES", silp_graph::MAX_PRM_EDGES)?;
