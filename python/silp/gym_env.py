@@ -30,6 +30,7 @@ from silp.render import render_rgb
 
 __all__ = ["SilpReachEnv", "SilpVectorEnv", "compute_reward", "is_success", "register_envs"]
 
+
 def compute_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, success_radius: float = _silp.DEFAULT_SUCCESS_RADIUS) -> np.ndarray:
     """The paper's reward for (batches of) achieved and desired goals, computed by the env's
     own function (:func:`silp.reward_batch`).
@@ -53,7 +54,7 @@ def is_success(achieved_goal: np.ndarray, desired_goal: np.ndarray, success_radi
 
 def _points(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     """Broadcasts two goal arrays together and flattens them to (N, 3)."""
-    ag, dg = np.broadcast_arrays(np.asarray(achieved_goal, dtype=np.float64), np.asarray(desired_goal, dtype=np.float64))
+    ag, dg = np.broadcast_arrays(np.atleast_1d(np.asarray(achieved_goal, dtype=np.float64)), np.atleast_1d(np.asarray(desired_goal, dtype=np.float64)))
     shape = ag.shape[:-1]
     return ag.reshape(-1, ag.shape[-1]), dg.reshape(-1, dg.shape[-1]), shape
 
