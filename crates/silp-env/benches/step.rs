@@ -12,7 +12,7 @@ fn episodes(n: usize) -> (Vec<Episode>, silp_env::ArmCollision) {
     let arm = EnvConfig::default()
         .build_arm()
         .unwrap_or_else(|e| panic!("{e}"));
-    let mut s = TaskSampler::new(TaskId::Task2, 0.05);
+    let mut s = TaskSampler::new(TaskId::Task2, silp_env::DEFAULT_SUCCESS_RADIUS);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     (
         (0..n)
@@ -87,7 +87,7 @@ fn bench(c: &mut Criterion) {
             out[n - 1]
         })
     });
-    let mut sampler = TaskSampler::new(TaskId::Task2, 0.05);
+    let mut sampler = TaskSampler::new(TaskId::Task2, silp_env::DEFAULT_SUCCESS_RADIUS);
     c.bench_function("sample_task2_episode", |b| {
         b.iter_batched(
             || (),

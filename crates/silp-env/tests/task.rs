@@ -10,7 +10,7 @@ fn sampler_episodes(
     n: usize,
 ) -> (Vec<silp_env::Episode>, ArmCollision, silp_env::SamplerStats) {
     let arm = EnvConfig::default().build_arm().unwrap();
-    let mut s = TaskSampler::new(task, 0.05);
+    let mut s = TaskSampler::new(task, silp_env::DEFAULT_SUCCESS_RADIUS);
     let mut rng = ChaCha8Rng::seed_from_u64(task.number() as u64);
     let eps = (0..n).map(|_| s.sample(&mut rng, &arm).unwrap()).collect();
     (eps, arm, s.stats)
@@ -35,7 +35,7 @@ fn common_checks(ep: &silp_env::Episode, arm: &ArmCollision) {
     assert!(goal_ok, "{ep:?}");
     // The obstacle stands on the table.
     assert_eq!(ep.obstacle.min[2], 0.0);
-    assert!(distance(&ep.start_ee, &ep.goal) >= 0.05);
+    assert!(distance(&ep.start_ee, &ep.goal) >= silp_env::DEFAULT_SUCCESS_RADIUS);
 }
 
 #[test]

@@ -149,7 +149,7 @@ fn bench_prm(c: &mut Criterion) {
     let arm = EnvConfig::default()
         .build_arm()
         .unwrap_or_else(|e| panic!("{e}"));
-    let mut sampler = TaskSampler::new(TaskId::Task2, 0.05);
+    let mut sampler = TaskSampler::new(TaskId::Task2, silp_env::DEFAULT_SUCCESS_RADIUS);
     let mut rng = ChaCha8Rng::seed_from_u64(2021);
     let eps: Vec<_> = (0..8)
         .map(|_| {

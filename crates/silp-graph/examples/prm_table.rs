@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .transpose()?
         .unwrap_or(50);
     let arm = EnvConfig::default().build_arm()?;
-    let mut sampler = TaskSampler::new(TaskId::Task2, 0.05);
+    let mut sampler = TaskSampler::new(TaskId::Task2, silp_env::DEFAULT_SUCCESS_RADIUS);
     let mut rng = ChaCha8Rng::seed_from_u64(2021);
     let eps = (0..episodes)
         .map(|_| sampler.sample(&mut rng, &arm))

@@ -6,7 +6,7 @@ use silp_kin::RobotModel;
 
 fn task2_episodes(n: usize, seed: u64) -> (ArmCollision, Vec<Episode>) {
     let arm = EnvConfig::default().build_arm().unwrap();
-    let mut s = TaskSampler::new(TaskId::Task2, 0.05);
+    let mut s = TaskSampler::new(TaskId::Task2, silp_env::DEFAULT_SUCCESS_RADIUS);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let eps = (0..n).map(|_| s.sample(&mut rng, &arm).unwrap()).collect();
     (arm, eps)
