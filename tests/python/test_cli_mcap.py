@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import json
 import os
-import xml.etree.ElementTree as ET
 import re
 import subprocess
+import xml.etree.ElementTree as ET
 from collections import Counter
 from pathlib import Path
 from typing import Any
