@@ -122,8 +122,9 @@ class ReplayBuffer:
         obs[:, GOAL] = goal
         next_obs[:, GOAL] = goal
         info = {"collided": self.collided[i]}
-        rew = silp.compute_reward(next_obs[:, EE], goal, info, success_radius).astype(np.float32)
-        done = (silp.is_success(next_obs[:, EE], goal, success_radius) & ~self.collided[i]).astype(np.float32)
+        rew = silp.compute_reward(next_obs[:, EE], goal, info, success_radius)
+        done = (rew == silp.SUCCESS_REWARD).astype(np.float32)  # reached, and no collision
+        rew = rew.astype(np.float32)
         return Batch(obs, self.act[i], rew, next_obs, done, self.steps[i], self.demo_return[i])
 
     def state(self) -> dict[str, np.ndarray]:

@@ -23,10 +23,10 @@ from silp.obs import EE, GOAL
 def stay_rows(obs: np.ndarray, fraction: float, rng: np.random.Generator, success_radius: float) -> tuple[np.ndarray, ...]:
     """Rows ``(s, 0, r, s, done)`` for a random ``fraction`` of the states ``obs`` (in their
     order), with the env's reward and goal flag for a step that ends in s
-    (``silp.compute_reward``, ``silp.is_success``): ``+1`` and done within ``success_radius``
-    of the goal, else ``-|ee - g|``."""
+    (``silp.compute_reward``; done where it is ``silp.SUCCESS_REWARD``): ``+1`` and done
+    within ``success_radius`` of the goal, else ``-|ee - g|``."""
     keep = rng.random(len(obs)) < fraction
     s = obs[keep]
-    done = silp.is_success(s[:, EE], s[:, GOAL], success_radius)
     rew = silp.compute_reward(s[:, EE], s[:, GOAL], None, success_radius)
+    done = rew == silp.SUCCESS_REWARD
     return s, np.zeros((len(s), 3)), rew, s.copy(), done.astype(np.float64)

@@ -473,10 +473,15 @@ impl McapRolloutWriter {
         }
         self.emit(self.ids.tf, tick, &FrameTransforms { transforms })?;
 
-        let frames = robot.fk_frames(&q6);
-        let rot = frames
-            .get(robot.tcp_index())
-            .map_or_else(gripper_down, |f| f.rotation);
+        // The TCP frame is the product of the link transforms /tf just carried.
+        let rot = local
+            .get(..=robot.tcp_index())
+            .map_or_else(gripper_down, |chain| {
+                chain
+                    .iter()
+                    .fold(Isometry3::identity(), |acc, t| acc * t)
+                    .rotation
+            });
         let pose = PoseInFrame {
             timestamp: Time::at(tick),
             frame_id: FRAME_ID,

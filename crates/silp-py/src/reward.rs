@@ -1,7 +1,7 @@
 //! The paper's reward and success test over batches, for relabelling in Python (HER, the
 //! gymnasium `compute_reward`, stay rows): one implementation, `silp_env::RewardConfig`.
 
-use numpy::{PyArray1, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use crate::arrays::{as_f64, check_finite, rows};
@@ -16,27 +16,37 @@ fn config(success_radius: Option<f64>) -> PyResult<silp_env::RewardConfig> {
     Ok(cfg)
 }
 
-/// Reads `achieved` and `desired` as finite (N, 3) (or (3,)) point arrays of the same length.
-fn points<'py>(
-    achieved: &Bound<'py, PyAny>,
-    desired: &Bound<'py, PyAny>,
-) -> PyResult<(
-    numpy::PyReadonlyArrayDyn<'py, f64>,
-    numpy::PyReadonlyArrayDyn<'py, f64>,
-)> {
-    let a = as_f64(achieved, "achieved")?;
-    let d = as_f64(desired, "desired")?;
-    let (na, _, sa) = rows(&a, "achieved", 3)?;
-    let (nd, _, sd) = rows(&d, "desired", 3)?;
-    check_finite("achieved", sa, 3)?;
-    check_finite("desired", sd, 3)?;
-    if na != nd {
-        return Err(silp_err(
-            "ShapeError",
-            format!("achieved has {na} points but desired has {nd}"),
-        ));
+/// `achieved` and `desired` read as finite (N, 3) (or (3,)) point arrays of the same length.
+struct Points<'py> {
+    achieved: PyReadonlyArrayDyn<'py, f64>,
+    desired: PyReadonlyArrayDyn<'py, f64>,
+}
+
+impl<'py> Points<'py> {
+    fn read(achieved: &Bound<'py, PyAny>, desired: &Bound<'py, PyAny>) -> PyResult<Self> {
+        let p = Self {
+            achieved: as_f64(achieved, "achieved")?,
+            desired: as_f64(desired, "desired")?,
+        };
+        let (na, _, sa) = rows(&p.achieved, "achieved", 3)?;
+        let (nd, _, sd) = rows(&p.desired, "desired", 3)?;
+        check_finite("achieved", sa, 3)?;
+        check_finite("desired", sd, 3)?;
+        if na != nd {
+            return Err(silp_err(
+                "ShapeError",
+                format!("achieved has {na} points but desired has {nd}"),
+            ));
+        }
+        Ok(p)
     }
-    Ok((a, d))
+
+    /// (N, achieved, desired), flat (shapes checked by [`Self::read`]).
+    fn slices(&self) -> PyResult<(usize, &[f64], &[f64])> {
+        let (n, _, a) = rows(&self.achieved, "achieved", 3)?;
+        let (_, _, d) = rows(&self.desired, "desired", 3)?;
+        Ok((n, a, d))
+    }
 }
 
 /// `r(s, a, s')` of the paper (Sec. III-B) for N transitions, as `Env.step` computes it:
@@ -60,9 +70,8 @@ pub fn reward_batch<'py>(
     success_radius: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let cfg = config(success_radius)?;
-    let (a, d) = points(achieved, desired)?;
-    let (n, _, a) = rows(&a, "achieved", 3)?;
-    let (_, _, d) = rows(&d, "desired", 3)?;
+    let points = Points::read(achieved, desired)?;
+    let (n, a, d) = points.slices()?;
     let hit: Option<&[bool]> = match &collided {
         None => None,
         Some(c) => {
@@ -111,9 +120,8 @@ pub fn success_batch<'py>(
     success_radius: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<bool>>> {
     let cfg = config(success_radius)?;
-    let (a, d) = points(achieved, desired)?;
-    let (n, _, a) = rows(&a, "achieved", 3)?;
-    let (_, _, d) = rows(&d, "desired", 3)?;
+    let points = Points::read(achieved, desired)?;
+    let (n, a, d) = points.slices()?;
     let out: Vec<bool> = (0..n)
         .map(|i| cfg.is_success(&a[3 * i..3 * i + 3], &d[3 * i..3 * i + 3]))
         .collect();
