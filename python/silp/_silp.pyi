@@ -1,13 +1,13 @@
 """Type stubs of the native module ``silp._silp`` (see the Rust crate ``silp-py``)."""
 
 from os import PathLike
-from typing import Any, Callable, Sequence, final
+from typing import Any, Callable, Sequence, TypedDict, final
 
 
 import numpy as np
 import numpy.typing as npt
 
-from typing_extensions import TypeAlias
+from typing_extensions import TypeAlias, Unpack
 
 _F64: TypeAlias = npt.NDArray[np.float64]
 _Bool: TypeAlias = npt.NDArray[np.bool_]
@@ -28,6 +28,61 @@ MAX_PRM_EDGES: int
 MAX_PLAN_STATES: int
 __version__: str
 
+class _EnvSettings(TypedDict, total=False):
+    """The keywords of ``EnvConfig`` after ``task``, which ``Env``, ``VecEnv`` and
+    ``record_mcap`` also accept in place of ``config=``."""
+
+    max_steps: int | None
+    success_radius: float | None
+    action_mode: str | None
+    tool_length: float | None
+    urdf: str | PathLike[str] | None
+    recovery_tries: int | None
+    scenario: str | None
+    safety_filter: bool
+    safety_margin: float | None
+    workspace_exit: str | None
+    collision_handling: str | None
+
+@final
+class EnvConfig:
+    """Every setting of a reaching environment, checked once; None takes the default."""
+
+    def __new__(cls, task: int | str | None = None, **settings: Unpack[_EnvSettings]) -> EnvConfig: ...
+    @property
+    def task(self) -> str: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def success_radius(self) -> float: ...
+    @property
+    def action_mode(self) -> str: ...
+    @property
+    def tool_length(self) -> float | None: ...
+    @property
+    def urdf(self) -> str | None: ...
+    @property
+    def recovery_tries(self) -> int: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def safety_filter(self) -> bool: ...
+    @property
+    def safety_margin(self) -> float | None: ...
+    @property
+    def workspace_exit(self) -> str: ...
+    @property
+    def collision_handling(self) -> str: ...
+    @property
+    def workspace(self) -> list[float]: ...
+    @property
+    def collision_reward(self) -> float: ...
+    @property
+    def success_reward(self) -> float: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def replace(self, **changes: Any) -> EnvConfig: ...
+    def robot(self) -> Robot: ...
+
 def split_seed(seed: int, index: int) -> int:
     """Per-env seed derived from a base seed (SplitMix64), as ``VecEnv`` uses."""
 
@@ -37,14 +92,10 @@ def record_mcap(
     task: int | str | None = None,
     episodes: int = 10,
     seed: int = 0,
-    max_steps: int = 100,
-    success_radius: float | None = None,
-    scenario: str = "static",
-    safety_filter: bool = False,
-    safety_margin: float = 0.02,
     draws: Sequence[int] | None = None,
-    workspace_exit: str = "collision",
-    collision_handling: str = "store",
+    *,
+    config: EnvConfig | None = None,
+    **settings: Unpack[_EnvSettings],
 ) -> dict[str, Any]:
     """Rolls out ``policy`` on the evaluation episodes of ``task`` (or the listed draws) and writes an MCAP file."""
 
@@ -56,12 +107,10 @@ def plan_demos_batch(
     strategy: str = "final",
     check_edges: bool = False,
     edge_resolution: float = 0.02,
-    success_radius: float | None = None,
     seed: int = 0,
     finish_radius: float = 0.0,
     finish_max_actions: int = 4,
-    tool_length: float | None = None,
-    urdf: str | PathLike[str] | None = None,
+    env: EnvConfig | None = None,
 ) -> dict[str, Any]:
     """Plans SILP demonstrations (paper Alg. 1) for a batch of episodes in one call."""
 
@@ -73,8 +122,7 @@ def prm_plan(
     k: int = 10,
     resolution: float = 0.02,
     seed: int = 0,
-    tool_length: float | None = None,
-    urdf: str | PathLike[str] | None = None,
+    env: EnvConfig | None = None,
 ) -> dict[str, Any]:
     """The PRM baseline: roadmap of ``samples`` configurations, A* from start to goal."""
 
@@ -116,17 +164,9 @@ class Env:
         cls,
         task: int | str | None = None,
         seed: int = 0,
-        max_steps: int = 100,
-        success_radius: float | None = None,
-        action_mode: str = "clip",
-        tool_length: float | None = None,
-        urdf: str | PathLike[str] | None = None,
-        recovery_tries: int = 100,
-        scenario: str = "static",
-        safety_filter: bool = False,
-        safety_margin: float = 0.02,
-        workspace_exit: str = "collision",
-        collision_handling: str = "store",
+        *,
+        config: EnvConfig | None = None,
+        **settings: Unpack[_EnvSettings],
     ) -> Env: ...
     def reset(self, seed: int | None = None) -> _F64: ...
     def reset_to(self, start_joints: _ArrayLike, obstacle: _ArrayLike, goal: _ArrayLike) -> _F64: ...
@@ -151,6 +191,8 @@ class Env:
     def task(self) -> int: ...
     @property
     def robot(self) -> Robot: ...
+    @property
+    def config(self) -> EnvConfig: ...
     def sampler_stats(self) -> dict[str, int]: ...
     def filter_stats(self) -> dict[str, int]: ...
 
@@ -174,17 +216,9 @@ class VecEnv:
         task: int | str | None = None,
         num_envs: int = 1,
         seed: int = 0,
-        max_steps: int = 100,
-        success_radius: float | None = None,
-        action_mode: str = "clip",
-        tool_length: float | None = None,
-        urdf: str | PathLike[str] | None = None,
-        recovery_tries: int = 100,
-        scenario: str = "static",
-        safety_filter: bool = False,
-        safety_margin: float = 0.02,
-        workspace_exit: str = "collision",
-        collision_handling: str = "store",
+        *,
+        config: EnvConfig | None = None,
+        **settings: Unpack[_EnvSettings],
     ) -> VecEnv: ...
     def filter_stats(self) -> dict[str, int]: ...
     def executed_actions(self) -> _F64: ...
@@ -197,6 +231,8 @@ class VecEnv:
     def max_steps(self) -> int: ...
     @property
     def success_radius(self) -> float: ...
+    @property
+    def config(self) -> EnvConfig: ...
     def reset(self, seed: int | None = None) -> _F64: ...
     def reset_seeds(self, seeds: Sequence[int]) -> _F64: ...
     def reset_to(self, index: int, start_joints: _ArrayLike, obstacle: _ArrayLike, goal: _ArrayLike) -> _F64: ...

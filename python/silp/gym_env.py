@@ -91,19 +91,21 @@ class SilpReachEnv(gym.Env):
     """The UR5e reaching task of SILP as a goal-conditioned gymnasium env.
 
     Args:
-        task: 1, 2 or 3 (the paper's tasks), or "task2-wide" / "task3-wide".
+        task: 1, 2 or 3 (the paper's tasks), or "task2-wide" / "task3-wide"; None: 2, or
+            the task of ``config``.
         render_mode: None or ``"rgb_array"`` (``render()`` returns a 240 x 320 RGB frame,
             :mod:`silp.render`; for recorded rollouts with every detail use MCAP).
-        **kwargs: forwarded to ``silp.Env`` (max_steps, success_radius, action_mode,
-            tool_length, urdf, workspace_exit, collision_handling, recovery_tries).
+        **kwargs: forwarded to ``silp.Env``: ``config=silp.EnvConfig(...)`` or its keywords
+            (max_steps, success_radius, action_mode, tool_length, urdf, workspace_exit,
+            collision_handling, recovery_tries, ...).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, task: int | str = 2, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(self, task: int | str | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
         _check_render_mode(render_mode)
         self.render_mode = render_mode
-        self._env = _silp.Env(task=task, **kwargs)
+        self._env = _silp.Env(task, **kwargs)
         self._robot = self._env.robot
         self.observation_space = _spaces(self._env.robot)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
@@ -162,16 +164,17 @@ class SilpVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
-        self, num_envs: int = 1, task: int | str = 2, max_episode_steps: int | None = None, render_mode: str | None = None, **kwargs: Any
+        self, num_envs: int = 1, task: int | str | None = None, max_episode_steps: int | None = None, render_mode: str | None = None,
+        **kwargs: Any,
     ) -> None:
         _check_render_mode(render_mode)
         self.render_mode = render_mode
         # gymnasium's make_vec passes the spec's step limit: it is the env's own T.
-        if max_episode_steps is not None:
+        if max_episode_steps is not None and kwargs.get("config") is None:
             kwargs.setdefault("max_steps", max_episode_steps)
-        self._venv = _silp.VecEnv(task=task, num_envs=num_envs, **kwargs)
+        self._venv = _silp.VecEnv(task, num_envs=num_envs, **kwargs)
         self.num_envs = num_envs
-        robot = _silp.Robot(tool_length=kwargs.get("tool_length"), urdf=kwargs.get("urdf"))
+        robot = self._venv.config.robot()
         self._robot = robot
         self._state: np.ndarray | None = None
         self.single_observation_space = _spaces(robot)

@@ -25,13 +25,13 @@ from silp.render import render_rgb
 
 class SB3VecEnv(VecEnv):
     """``num_envs`` SILP envs of ``task`` as one SB3 ``VecEnv``; ``env_kwargs`` go to
-    ``silp.VecEnv`` (max_steps, success_radius, collision_handling, ...). Env i plays the
+    ``silp.VecEnv`` (``config=silp.EnvConfig(...)`` or its keywords). Env i plays the
     episodes of ``split_seed(seed, i)`` as in ``silp.VecEnv``."""
 
-    def __init__(self, task: int | str = 2, num_envs: int = 1, seed: int = 0, **env_kwargs: Any) -> None:
+    def __init__(self, task: int | str | None = None, num_envs: int = 1, seed: int = 0, **env_kwargs: Any) -> None:
         self.render_mode = "rgb_array"  # get_images() draws silp.render frames
-        self._venv = _silp.VecEnv(task=task, num_envs=num_envs, seed=seed, **env_kwargs)
-        self._robot = _silp.Robot(tool_length=env_kwargs.get("tool_length"), urdf=env_kwargs.get("urdf"))
+        self._venv = _silp.VecEnv(task, num_envs=num_envs, seed=seed, **env_kwargs)
+        self._robot = self._venv.config.robot()
         super().__init__(num_envs, _spaces(self._robot), spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32))
         self.success_radius = self._venv.success_radius
         self._seed = seed

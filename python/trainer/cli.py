@@ -116,12 +116,13 @@ def eval_main(argv: list[str] | None = None) -> int:
 
     import silp
 
-    scene = {
-        "scenario": cfg.scenario, "safety_filter": cfg.safety_filter, "safety_margin": cfg.safety_margin,
-        "workspace_exit": cfg.workspace_exit, "collision_handling": cfg.collision_handling,
-    }
     try:
-        ev = Evaluator(cfg.task, cfg.episodes, cfg.seed, cfg.max_steps, cfg.success_radius, cfg.reachable_only, **scene)
+        env = silp.EnvConfig(
+            cfg.task, max_steps=cfg.max_steps, success_radius=cfg.success_radius, scenario=cfg.scenario,
+            safety_filter=cfg.safety_filter, safety_margin=cfg.safety_margin, workspace_exit=cfg.workspace_exit,
+            collision_handling=cfg.collision_handling,
+        )
+        ev = Evaluator(env, cfg.episodes, cfg.seed, cfg.reachable_only)
     except silp.SilpError as e:
         print(f"silp-eval: {e}", file=sys.stderr)
         return 2
@@ -130,8 +131,7 @@ def eval_main(argv: list[str] | None = None) -> int:
     if cfg.mcap is not None:
         n = min(10, cfg.episodes)
         silp.record_mcap(
-            str(cfg.mcap), pol, task=cfg.task, episodes=n, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius,
-            draws=list(ev.draws[:n]), **scene,
+            str(cfg.mcap), pol, episodes=n, seed=cfg.seed, draws=list(ev.draws[:n]), config=env,
         )
         print(f"wrote {cfg.mcap}")
     return 0

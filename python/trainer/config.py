@@ -9,24 +9,31 @@ import math
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import silp
 from silp import DEFAULT_SUCCESS_RADIUS
 
-ALGOS = ("sac", "ddpg")
-METHODS = ("baseline", "her", "silp", "bc")
-HINDSIGHT = ("final", "closest", "random")
-PRECISIONS = ("fp32", "bf16")
-FILTER_RETURNS = ("off", "finish", "all")
-WORKSPACE_EXITS = ("collision", "stay")
-COLLISION_HANDLINGS = ("store", "skip", "terminate", "in-step")
-RANDOM_ACTIONS = ("valid", "uniform")
-OBSTACLE_REGIONS = ("authors", "wide")
-UPDATE_IMPLS = ("auto", "manual", "autograd")
-GEMM_BACKENDS = ("auto", "torch", "openblas")
-PRM_STARTS = ("start", "final", "both")
-SELECT_BY = ("success", "clean_success")
+Algo = Literal["sac", "ddpg"]
+Method = Literal["baseline", "her", "silp", "bc"]
+Hindsight = Literal["final", "closest", "random"]
+Precision = Literal["fp32", "bf16"]
+FilterReturn = Literal["off", "finish", "all"]
+WorkspaceExit = Literal["collision", "stay"]
+CollisionHandling = Literal["store", "skip", "terminate", "in-step"]
+RandomActions = Literal["valid", "uniform"]
+ObstacleRegion = Literal["authors", "wide"]
+UpdateImpl = Literal["auto", "manual", "autograd"]
+GemmBackend = Literal["auto", "torch", "openblas"]
+PrmStart = Literal["start", "final", "both"]
+SelectBy = Literal["success", "clean_success"]
+"""The choices of each string setting: its type, so ``--help`` lists them and the parser
+refuses any other; the tuples below are the same choices for messages."""
+
+ALGOS, METHODS, HINDSIGHT, PRECISIONS, FILTER_RETURNS = (typing.get_args(t) for t in (Algo, Method, Hindsight, Precision, FilterReturn))
+WORKSPACE_EXITS, COLLISION_HANDLINGS, RANDOM_ACTIONS = (typing.get_args(t) for t in (WorkspaceExit, CollisionHandling, RandomActions))
+OBSTACLE_REGIONS, UPDATE_IMPLS, GEMM_BACKENDS = (typing.get_args(t) for t in (ObstacleRegion, UpdateImpl, GemmBackend))
+PRM_STARTS, SELECT_BY = typing.get_args(PrmStart), typing.get_args(SelectBy)
 
 
 LEGACY = {
@@ -129,13 +136,18 @@ is allocated (the env's own bounds are ``silp.MAX_*``)."""
 
 def _from_json_value(name: str, value: Any, hint: Any) -> Any:
     """``value`` read from JSON as the field ``name`` of type ``hint`` (int, float, bool, str,
-    Path, ``X | None``, ``tuple[X, ...]``), or a ``ConfigError`` naming the field."""
+    Path, a ``Literal`` of choices, ``X | None``, ``tuple[X, ...]``), or a ``ConfigError``
+    naming the field."""
     args = typing.get_args(hint)
     if type(None) in args:
         if value is None:
             return None
         (hint,) = [a for a in args if a is not type(None)]
         args = typing.get_args(hint)
+    if typing.get_origin(hint) is Literal:
+        if value not in typing.get_args(hint):
+            raise ConfigError(f"config setting {name} must be one of {', '.join(map(str, typing.get_args(hint)))}, got {value!r}")
+        return value
     if typing.get_origin(hint) is tuple:
         if not isinstance(value, list):
             raise ConfigError(f"config setting {name} must be a list, got {value!r}")
@@ -162,13 +174,13 @@ class TrainConfig:
 
     task: int = 2
     """Paper task: 1, 2 or 3."""
-    obstacle_region: str = "authors"
+    obstacle_region: ObstacleRegion = "authors"
     """Where Tasks 2 and 3 draw the obstacle centre: ``authors`` (x in [0.3, 0.7], y in
     [0.1, 0.4], SILP+ §4.1; the env's ``task2`` / ``task3``) or ``wide`` (anywhere in the
     workspace, our first reading; the env's ``task2-wide`` / ``task3-wide``)."""
-    algo: str = "sac"
+    algo: Algo = "sac"
     """Off-policy algorithm: sac or ddpg."""
-    method: str = "silp"
+    method: Method = "silp"
     """baseline (dense reward), her (hindsight relabelling), silp (planned demos + BC loss), bc (behaviour cloning)."""
     seed: int = 0
     """Seeds torch, numpy and the environments."""
@@ -182,12 +194,12 @@ class TrainConfig:
     """Episode limit T."""
     success_radius: float = DEFAULT_SUCCESS_RADIUS
     """Goal tolerance err in metres (SILP+, RAS 2023)."""
-    workspace_exit: str = "collision"
+    workspace_exit: WorkspaceExit = "collision"
     """What a motion that would take the TCP out of the paper's workspace (touching nothing)
     does, in training and evaluation: ``collision`` (-10, stepped back, random recovery; our
     first reading of the paper) or ``stay`` (refused: the arm stays, the usual reward, not a
     collision). docs/DESIGN.md "MDP"."""
-    collision_handling: str = "store"
+    collision_handling: CollisionHandling = "store"
     """What follows a colliding step, in training and evaluation (SILP+ §4.3): ``store``
     (type-2, the authors' choice: the next steps execute random actions until one is
     collision-free, each a real, stored step; the collision rows are stored), ``skip``
@@ -205,7 +217,7 @@ class TrainConfig:
     q_filter: bool = True
     """Apply the BC loss only where Q(s, a_demo) > Q(s, pi(s)) (paper Eq. 4); off, every demo
     row is cloned (an ablation, ours)."""
-    q_filter_return: str = "off"
+    q_filter_return: FilterReturn = "off"
     """Left side of the Q-filter on demo rows: ``off``, the critic's Q(s, a_demo) (paper
     Eq. 4); ``finish``, ``max(Q(s, a_demo), G)`` on the goal-completion rows, G the known
     discounted return of the rest of the row's path into the goal (env rewards of
@@ -247,12 +259,12 @@ class TrainConfig:
     """Add the zero-action row ``(s, 0, r(s), s)`` (f_s(s, 0) = s, no collision check needed)
     for this fraction of each episode's visited states to the replay buffer
     (trainer/stay_rows.py; ours). 0 is off. One-step targets only (n_step 1)."""
-    update_impl: str = "auto"
+    update_impl: UpdateImpl = "auto"
     """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py and
     manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
     applies). The same losses and gradients up to float rounding, so not part of a run's
     identity (like ``device``)."""
-    gemm: str = "auto"
+    gemm: GemmBackend = "auto"
     """Whose BLAS multiplies the hand-written updates' float32 products (trainer/gemm.py):
     ``torch`` (MKL in torch's x86 wheels), ``openblas`` (numpy's), or ``auto`` (openblas
     on AMD Zen 2 when numpy carries OpenBLAS: on the Zen 2 EPYC its hidden-layer
@@ -261,14 +273,14 @@ class TrainConfig:
     on a Zen 3 EPYC the two are even). Float rounding differs
     between them, so like ``update_impl`` it is not part of a run's identity; one backend
     on one machine is deterministic."""
-    matmul_precision: str = "fp32"
+    matmul_precision: Precision = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
     float32; ours). On a CPU with AVX512-BF16: 1.2-1.3x the updates/s with the paper's
     networks, a 1000-epoch run 1.16x faster (BENCHMARKS.md)."""
     random_epochs: int = 50
     """m: epochs of random actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
-    random_actions: str = "valid"
+    random_actions: RandomActions = "valid"
     """The random phase's actions: ``valid`` (the paper, Sec. V-B: "randomly exploring the
     environment with valid actions": uniform draws, each env's redrawn until its motion is
     collision-free, up to 100 draws) or ``uniform`` (uniform in [-1, 1]^3, collisions
@@ -285,7 +297,7 @@ class TrainConfig:
     """HER: imagined goals per state (future strategy; paper: 4)."""
     silp_d: float = 0.15
     """SILP roadmap edge threshold on end-effector distance, metres (SILP+: 0.15)."""
-    silp_strategy: str = "final"
+    silp_strategy: Hindsight = "final"
     """SILP hindsight goal when the real goal was missed: final, closest or random."""
     silp_check_edges: bool = False
     """SILP+: collision-check roadmap edges along a joint-space interpolation."""
@@ -295,7 +307,7 @@ class TrainConfig:
     where :attr:`prm_demos_from` says), and a path that reaches the goal when stepped
     through the episode's env joins the demo buffer (trainer/demos.py ``PrmDemos``). It
     hands the learner the detours its own episodes did not find. SILP only; 0 is off."""
-    prm_demos_from: str = "start"
+    prm_demos_from: PrmStart = "start"
     """Where a PRM demo starts: ``start``, the episode's start configuration, ``final``, the
     last state the episode visited (where its policy stopped short of the goal), or
     ``both`` (two demos per missed episode)."""
@@ -347,7 +359,7 @@ class TrainConfig:
     recorded in ``policy.mcap`` at the end, its evaluation-set numbers in the ``select/...``
     columns. The evaluation set never takes part in the choice, so its numbers for the
     selected policy are unbiased; off, the policy is the final actor, as in the paper."""
-    select_by: str = "success"
+    select_by: SelectBy = "success"
     """What the validation set ranks candidates by (:attr:`validation_episodes`; ours):
     ``success``, the paper's success rate, or ``clean_success``, the share of episodes that
     reach the goal without a collision on the way (the ``clean_success_rate`` columns).
@@ -404,13 +416,17 @@ class TrainConfig:
         :attr:`obstacle_region`."""
         return f"task{self.task}-wide" if self.obstacle_region == "wide" else self.task
 
-    def step_kwargs(self) -> dict:
-        """The step settings every env of the run gets (training, evaluation, demos, MCAP)."""
-        return {"workspace_exit": self.workspace_exit, "collision_handling": self.collision_handling}
+    def env_config(self, success_radius: float | None = None) -> silp.EnvConfig:
+        """The settings of every env of the run (training, evaluation, demos, MCAP), with the
+        goal ball ``success_radius`` (default :attr:`success_radius`, the training ball)."""
+        return silp.EnvConfig(
+            self.env_task, max_steps=self.max_steps, success_radius=self.success_radius if success_radius is None else success_radius,
+            workspace_exit=self.workspace_exit, collision_handling=self.collision_handling,
+        )
 
-    def env_kwargs(self) -> dict:
-        """:attr:`env_task` and :meth:`step_kwargs`, as keyword arguments of ``silp.Env``."""
-        return {"task": self.env_task, **self.step_kwargs()}
+    def eval_env_config(self) -> silp.EnvConfig:
+        """:meth:`env_config` with the evaluation ball (:attr:`eval_radius`)."""
+        return self.env_config(self.eval_radius)
 
     @property
     def eval_radius(self) -> float:

@@ -24,7 +24,7 @@ def plan_silp_demos(e: Episodes, cfg: TrainConfig, seed: int) -> tuple[np.ndarra
     out = silp.plan_demos_batch(
         np.ascontiguousarray(np.concatenate(states)), offsets, reached=np.ascontiguousarray(e.success),
         d=cfg.silp_d, strategy=cfg.silp_strategy,
-        check_edges=cfg.silp_check_edges, success_radius=cfg.success_radius, seed=seed,
+        check_edges=cfg.silp_check_edges, env=cfg.env_config(), seed=seed,
         finish_radius=cfg.silp_finish_radius,
     )
     done = out["done"].astype(np.float64)
@@ -69,9 +69,7 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
     given trained policies, an equal share from each (deterministic actions)."""
     share = int(np.ceil(cfg.bc_demos / len(cfg.bc_policies)))
     parts: list[tuple[np.ndarray, ...]] = []
-    venv = silp.VecEnv(
-        num_envs=50, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius, **cfg.env_kwargs(),
-    )
+    venv = silp.VecEnv(num_envs=50, seed=cfg.seed, config=cfg.env_config())
     for k, path in enumerate(cfg.bc_policies):
         actor = load_actor(path)
         got, rounds = 0, 0
@@ -107,7 +105,7 @@ class PrmDemos:
         self.cfg = cfg
         # No step limit but the path's own length: a path longer than an episode still
         # teaches each of its steps.
-        self.env = silp.Env(max_steps=1_000_000, success_radius=cfg.success_radius, **cfg.env_kwargs())
+        self.env = silp.Env(config=cfg.env_config().replace(max_steps=1_000_000))
         self.paths_found = 0
         self.paths_kept = 0
 
@@ -119,7 +117,7 @@ class PrmDemos:
             for j, t in enumerate(starts):
                 s0 = e.visited[t, i]
                 roadmap = silp.split_seed(seed + j, int(i))
-                plan = silp.prm_plan(s0[JOINTS], s0[OBSTACLE], s0[GOAL], samples=self.cfg.prm_demos, seed=roadmap)
+                plan = silp.prm_plan(s0[JOINTS], s0[OBSTACLE], s0[GOAL], samples=self.cfg.prm_demos, seed=roadmap, env=self.env.config)
                 if plan["outcome"] != "found":
                     continue
                 self.paths_found += 1

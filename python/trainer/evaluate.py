@@ -26,7 +26,7 @@ def reachable(obs: np.ndarray) -> bool:
 
 
 @lru_cache(maxsize=16)
-def reachable_draws(task: int, episodes: int, seed: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+def reachable_draws(task: int | str, episodes: int, seed: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """The indices ``k`` of the first ``episodes`` draws ``split_seed(seed, k)`` of ``task``
     that are :func:`reachable`, and the indices skipped on the way. The draw does not depend
     on the episode limit or the goal tolerance, so neither is a key."""
@@ -45,25 +45,22 @@ def reachable_draws(task: int, episodes: int, seed: int) -> tuple[tuple[int, ...
 
 
 class Evaluator:
-    """Runs the deterministic policy on ``episodes`` fixed episodes of ``task``: the same
-    start/goal/obstacle draws for every method and every evaluation (seed ``seed``).
+    """Runs the deterministic policy on ``episodes`` fixed episodes of the env ``env``
+    (a ``silp.EnvConfig``): the same start/goal/obstacle draws for every method and every
+    evaluation (seed ``seed``).
 
     With ``reachable_only`` the set is the first ``episodes`` draws whose goal a PRM can
     reach (:func:`reachable_draws`; :attr:`skipped` lists the draws left out); otherwise
     draws ``0 .. episodes-1``, reachable or not."""
 
-    def __init__(
-        self, task: int, episodes: int, seed: int, max_steps: int, success_radius: float, reachable_only: bool = False,
-        **env_kwargs,
-    ) -> None:
-        """``env_kwargs`` go to ``silp.VecEnv`` (e.g. ``scenario``, ``safety_filter``)."""
-        self.venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, max_steps=max_steps, success_radius=success_radius, **env_kwargs)
+    def __init__(self, env: silp.EnvConfig, episodes: int, seed: int, reachable_only: bool = False) -> None:
+        self.venv = silp.VecEnv(num_envs=episodes, seed=seed, config=env)
         self.seed = seed
         self.reachable_only = reachable_only
         self.draws: tuple[int, ...] = tuple(range(episodes))
         self.skipped: tuple[int, ...] = ()
         if reachable_only:
-            self.draws, self.skipped = reachable_draws(task, episodes, seed)
+            self.draws, self.skipped = reachable_draws(env.task, episodes, seed)
 
     def __call__(self, policy: Policy) -> dict[str, float]:
         e = run_episodes(self.venv, self.seed, policy, self.draws if self.reachable_only else None)

@@ -79,16 +79,10 @@ class Trainer:
         self.buffer = ReplayBuffer(cfg.buffer_size, cfg.n_step, cfg.gamma)
         self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
         self.prm_demos = PrmDemos(cfg) if cfg.prm_demos else None
-        self.venv = silp.VecEnv(
-            num_envs=cfg.episodes_per_epoch, seed=cfg.seed, max_steps=cfg.max_steps, success_radius=cfg.success_radius, **cfg.env_kwargs(),
-        )
-        self.evaluator = Evaluator(
-            cfg.env_task, cfg.eval_episodes, cfg.eval_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
-            **cfg.step_kwargs(),
-        )
+        self.venv = silp.VecEnv(num_envs=cfg.episodes_per_epoch, seed=cfg.seed, config=cfg.env_config())
+        self.evaluator = Evaluator(cfg.eval_env_config(), cfg.eval_episodes, cfg.eval_seed, reachable_only=cfg.eval_reachable_only)
         self.validator = None if not cfg.validation_episodes else Evaluator(
-            cfg.env_task, cfg.validation_episodes, cfg.validation_seed, cfg.max_steps, cfg.eval_radius,
-            reachable_only=cfg.eval_reachable_only, **cfg.step_kwargs(),
+            cfg.eval_env_config(), cfg.validation_episodes, cfg.validation_seed, reachable_only=cfg.eval_reachable_only,
         )
         self.selected: dict | None = None
         self.selected_actor: dict[str, torch.Tensor] | None = None
@@ -365,10 +359,7 @@ class Trainer:
         Deterministic policies on fixed draws, so a rerun (``--resume`` of a finished run)
         writes the same numbers."""
         cfg = self.cfg
-        ev = Evaluator(
-            cfg.env_task, cfg.test_episodes, cfg.test_seed, cfg.max_steps, cfg.eval_radius, reachable_only=cfg.eval_reachable_only,
-            **cfg.step_kwargs(),
-        )
+        ev = Evaluator(cfg.eval_env_config(), cfg.test_episodes, cfg.test_seed, reachable_only=cfg.eval_reachable_only)
         policies = [(on_test_set(prefix), actor) for prefix, actor in self.candidates()]
         if self.selected_actor is not None:
             policies.append((on_test_set("select/"), self.selected_module()))
@@ -398,6 +389,6 @@ class Trainer:
             n = cfg.mcap_episodes
             silp.record_mcap(
                 str(self.dir / "policy.mcap"), self.policy(False, policy),
-                episodes=n, seed=cfg.eval_seed, max_steps=cfg.max_steps, success_radius=cfg.eval_radius, **cfg.env_kwargs(),
+                episodes=n, seed=cfg.eval_seed, config=cfg.eval_env_config(),
                 draws=list(reachable_draws(cfg.env_task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
             )

@@ -52,7 +52,7 @@ def test_skipped_draws_defeat_a_denser_planner_too():
 
 @pytest.mark.parametrize("reachable_only", [False, True])
 def test_evaluator_starts_the_listed_draws_and_replays_them_exactly(reachable_only):
-    ev = Evaluator(TASK, 12, SEED, 40, 0.05, reachable_only=reachable_only)
+    ev = Evaluator(silp.EnvConfig(TASK, max_steps=40), 12, SEED, reachable_only=reachable_only)
     assert ev.draws == (tuple(range(12)) if not reachable_only else reachable_draws(TASK, 12, SEED)[0])
     assert (3 in ev.skipped) == reachable_only and (3 in ev.draws) != reachable_only
     env = silp.Env(task=TASK, seed=0)
@@ -72,7 +72,7 @@ def test_evaluator_starts_the_listed_draws_and_replays_them_exactly(reachable_on
 def test_evaluator_episodes_equal_single_env_replays():
     """Env i of the evaluator plays draw k exactly as ``Env.reset(split_seed(seed, k))``
     does, the seeded random recoveries after collisions included."""
-    ev = Evaluator(TASK, 8, SEED, 30, 0.05, reachable_only=True)
+    ev = Evaluator(silp.EnvConfig(TASK, max_steps=30), 8, SEED, reachable_only=True)
     push = lambda o: np.tile([1.0, -1.0, 1.0], (len(o), 1))  # noqa: E731
     e = run_episodes(ev.venv, ev.seed, push, ev.draws)
     env = silp.Env(task=TASK, seed=0, max_steps=30)
@@ -86,7 +86,7 @@ def test_evaluator_episodes_equal_single_env_replays():
 
 
 def test_wrong_number_of_draws_is_an_error():
-    ev = Evaluator(TASK, 4, SEED, 20, 0.05, reachable_only=True)
+    ev = Evaluator(silp.EnvConfig(TASK, max_steps=20), 4, SEED, reachable_only=True)
     with pytest.raises(ValueError, match="draws has 3 entries for 4 envs"):
         run_episodes(ev.venv, ev.seed, lambda o: np.zeros((len(o), 3)), ev.draws[:3])
     with pytest.raises(silp.ShapeError):

@@ -52,7 +52,8 @@ def test_planners_plan_for_the_envs_tool_length_and_urdf(tmp_path):
     """States from an env with a 0.30 m tool: planned with tool_length=0.30 the demos replay
     through that robot's f_s; the planner of the shipped 0.235 m tool refuses them (their
     TCP is 6.5 cm from its FK)."""
-    env = silp.Env(task=2, seed=4, max_steps=40, tool_length=0.30)
+    config = silp.EnvConfig(2, max_steps=40, tool_length=0.30)
+    env = silp.Env(seed=4, config=config)
     rng = np.random.default_rng(4)
     eps = []
     for _ in range(4):
@@ -64,23 +65,23 @@ def test_planners_plan_for_the_envs_tool_length_and_urdf(tmp_path):
                 break
         eps.append(np.array(s))
     states, offsets = pack(eps)
-    out = silp.plan_demos_batch(states, offsets, tool_length=0.30)
+    out = silp.plan_demos_batch(states, offsets, env=env.config)
     assert len(out["rew"]) > 0
     long_tool = silp.Robot(tool_length=0.30)
     np.testing.assert_allclose(long_tool.f_s(out["obs"], out["act"]), out["next_obs"], atol=1e-9)
     with pytest.raises(silp.InvalidInputError, match=r"0\.06499"):
         silp.plan_demos_batch(states, offsets)
-    # The same keywords pick the robot of prm_plan, and a missing URDF is named.
+    # The same config picks the robot of prm_plan, and a missing URDF is named.
     ep = env.episode
-    found = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=300, tool_length=0.30)
+    found = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=300, env=config)
     assert found["outcome"] == "found"
     np.testing.assert_allclose(long_tool.tcp(found["waypoints"][-1]), ep["goal"], atol=1e-6)
     shipped = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=300)
     assert np.linalg.norm(long_tool.tcp(shipped["waypoints"][-1]) - ep["goal"]) > 0.06
     with pytest.raises(silp.UrdfNotFoundError, match="nowhere.urdf"):
-        silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], urdf=tmp_path / "nowhere.urdf")
-    with pytest.raises(silp.InvalidConfigError):
-        silp.plan_demos_batch(states, offsets, tool_length=-1.0)
+        silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], env=silp.EnvConfig(urdf=tmp_path / "nowhere.urdf"))
+    with pytest.raises(silp.UrdfNotFoundError, match="nowhere.urdf"):
+        silp.plan_demos_batch(states, offsets, env=silp.EnvConfig(urdf=tmp_path / "nowhere.urdf"))
 
 
 def test_goal_completion_segments_replay_and_end_at_the_real_goal():

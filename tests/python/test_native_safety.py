@@ -162,7 +162,7 @@ def test_dynamic_command_cells_match_the_evaluator(tmp_path: Path) -> None:
         with torch.no_grad():
             return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy().astype(np.float64)
 
-    ref = Evaluator(2, 12, 12345, 100, 0.05)(pol)
+    ref = Evaluator(silp.EnvConfig(2), 12, 12345)(pol)
     static_off = next(r for r in rows if r["scenario"] == "static" and not r["safety_filter"])
     assert static_off["success_rate"] == ref["eval/success_rate"]
     assert static_off["collisions_per_1000"] == pytest.approx(1000 * ref["eval/collisions_per_episode"])

@@ -19,6 +19,7 @@ import pytest
 
 pytest.importorskip("torch", reason="the sweep trains runs; it needs torch (scripts/setup.sh installs it)")
 
+import silp  # noqa: E402
 from trainer.cli import train_main  # noqa: E402
 from trainer.logs import PERF_COLUMNS  # noqa: E402
 from trainer.sweep import base_config  # noqa: E402
@@ -298,7 +299,7 @@ def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
     import torch
 
     net = load_actor(actor)
-    evaluator = Evaluator(2, 8, 12345, 20, 0.6, reachable_only=True)
+    evaluator = Evaluator(silp.EnvConfig(2, max_steps=20, success_radius=0.6), 8, 12345, reachable_only=True)
     assert res["reachable_only"] and res["draws"] == list(evaluator.draws)
     with torch.no_grad():
         ev = evaluator(lambda o: net(torch.as_tensor(o, dtype=torch.float32)).numpy().astype("float64"))

@@ -81,10 +81,14 @@ def test_bc_trains_from_exported_policies(tmp_path):
 
 
 def test_unknown_names_list_valid_ones(tmp_path):
-    p = train(tmp_path, "--method", "dagger", check=False)
-    assert p.returncode != 0 and "baseline, her, silp, bc" in p.stderr
-    p = train(tmp_path, "--algo", "td3", check=False)
-    assert p.returncode != 0 and "sac, ddpg" in p.stderr
+    """The string settings are ``Literal`` choices: the parser refuses another name (exit 2)
+    and lists the valid ones."""
+    for flag, bad, valid in (("--method", "dagger", ("baseline", "her", "silp", "bc")), ("--algo", "td3", ("sac", "ddpg")),
+                             ("--collision-handling", "ignore", ("store", "skip", "terminate", "in-step"))):
+        p = train(tmp_path, flag, bad, check=False)
+        assert p.returncode == 2 and f"invalid choice '{bad}'" in p.stderr, p.stderr
+        assert all(f"'{v}'" in p.stderr for v in valid), p.stderr
+        assert not (tmp_path / "task2_sac_silp_s0").exists()
 
 
 def test_presets_set_the_paper_method_and_ours_under_the_command_line(tmp_path):
@@ -596,7 +600,7 @@ def test_validation_set_selects_the_exported_policy(tmp_path):
         assert {k: r["select/" + k] for k in best[3]} == best[3]
     cfg = json.loads((run / "config.json").read_text())
     actor = load_actor(run / "actor.safetensors")
-    ev = Evaluator(2, cfg["eval_episodes"], cfg["eval_seed"], cfg["max_steps"], cfg["success_radius"], reachable_only=True)
+    ev = Evaluator(silp.EnvConfig(2, max_steps=cfg["max_steps"], success_radius=cfg["success_radius"]), cfg["eval_episodes"], cfg["eval_seed"], reachable_only=True)
     again = ev(lambda o: actor(torch.as_tensor(o, dtype=torch.float32)).detach().numpy().astype(np.float64))
     for k in ("success_rate", "collision_rate", "episode_length"):
         assert again["eval/" + k] == pytest.approx(float(rows[-1]["select/" + k]))
@@ -638,7 +642,7 @@ def test_select_by_clean_success_ranks_reaches_without_a_collision(tmp_path):
     p = train(tmp_path / "novalidation", "--select-by", "clean_success", check=False)
     assert p.returncode != 0 and "--validation-episodes" in p.stderr
     p = train(tmp_path / "unknown", "--validation-episodes", "8", "--select-by", "reward", check=False)
-    assert p.returncode != 0 and "success, clean_success" in p.stderr
+    assert p.returncode == 2 and "invalid choice 'reward'" in p.stderr and "'clean_success'" in p.stderr
 
 
 def test_clean_success_is_a_reach_without_a_collision():
@@ -655,7 +659,7 @@ def test_clean_success_is_a_reach_without_a_collision():
         return dq / max(1.0, np.abs(dq).max())
 
     n = 40
-    res = Evaluator(2, n, 12345, 100, 0.05)(lambda obs: np.stack([greedy(o) for o in obs]))
+    res = Evaluator(silp.EnvConfig(2), n, 12345)(lambda obs: np.stack([greedy(o) for o in obs]))
     env = silp.Env(task=2, seed=0)
     reached = clean = 0
     for k in range(n):
@@ -693,7 +697,7 @@ def test_snapshots_hold_every_evaluated_policy(tmp_path):
         {k: v for k, v in r.items() if k.startswith(("eval", "losses"))} for r in plain
     ]
     cfg = json.loads((run / "config.json").read_text())
-    ev = Evaluator(2, cfg["eval_episodes"], cfg["eval_seed"], cfg["max_steps"], cfg["success_radius"], reachable_only=True)
+    ev = Evaluator(silp.EnvConfig(2, max_steps=cfg["max_steps"], success_radius=cfg["success_radius"]), cfg["eval_episodes"], cfg["eval_seed"], reachable_only=True)
     x = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (50, 15)), dtype=torch.float32)
     for r in rows:
         for name, prefix in (("actor", "eval/"), ("ema0.5", "eval_ema0.5/")):

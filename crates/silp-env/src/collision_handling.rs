@@ -4,6 +4,7 @@
 use std::str::FromStr;
 
 use crate::error::{EnvError, Result};
+use crate::names::parse_name;
 
 /// What follows a colliding step (Luo & Schomaker, SILP+, RAS 2023, Algorithm 1 and §4.3;
 /// docs/DESIGN.md "MDP"). Every type gives the colliding step reward −10 and puts the arm
@@ -73,15 +74,13 @@ impl CollisionHandling {
 impl FromStr for CollisionHandling {
     type Err = EnvError;
     fn from_str(s: &str) -> Result<Self> {
-        let key = s.trim().to_ascii_lowercase().replace('_', "-");
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == key || k.paper_type() == Some(key.as_str()))
-            .ok_or_else(|| EnvError::UnknownName {
-                what: "collision_handling",
-                given: s.to_string(),
-                valid: COLLISION_HANDLING_NAMES,
-            })
+        parse_name(
+            s,
+            &Self::ALL,
+            |k, key| k.name() == key || k.paper_type() == Some(key),
+            "collision_handling",
+            COLLISION_HANDLING_NAMES,
+        )
     }
 }
 

@@ -25,6 +25,7 @@ use silp_kin::{RobotModel, STATE_DIM};
 use crate::collision::ArmCollision;
 use crate::collision_handling::CollisionHandling;
 use crate::error::{EnvError, Result};
+use crate::names::parse_name;
 use crate::reward::RewardConfig;
 use crate::safety_filter::{FilterOutcome, Filtered, SafetyFilter, SafetyFilterConfig};
 use crate::scenario::{Scenario, Scene};
@@ -48,6 +49,35 @@ pub enum ActionMode {
     Clip,
     /// Reject the action with [`EnvError::ActionOutOfBounds`].
     Strict,
+}
+
+/// The valid action-mode names, for error messages.
+pub const ACTION_MODE_NAMES: &str = "clip, strict";
+
+impl ActionMode {
+    /// Every variant.
+    pub const ALL: [Self; 2] = [Self::Clip, Self::Strict];
+
+    /// The name used in Python and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Clip => "clip",
+            Self::Strict => "strict",
+        }
+    }
+}
+
+impl std::str::FromStr for ActionMode {
+    type Err = EnvError;
+    fn from_str(s: &str) -> Result<Self> {
+        parse_name(
+            s,
+            &Self::ALL,
+            |k, key| k.name() == key,
+            "action_mode",
+            ACTION_MODE_NAMES,
+        )
+    }
 }
 
 /// Environment settings. The defaults are the decisions documented in `docs/DESIGN.md`.

@@ -30,6 +30,7 @@ mod env;
 mod error;
 #[cfg(feature = "mcap")]
 pub mod mcap_log;
+mod names;
 #[cfg(feature = "policy")]
 mod policy;
 #[cfg(feature = "rapier")]
@@ -47,7 +48,8 @@ pub use collision::{
 };
 pub use collision_handling::{CollisionHandling, COLLISION_HANDLING_NAMES};
 pub use env::{
-    ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo, MAX_EPISODE_STEPS, MAX_RECOVERY_TRIES,
+    ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo, ACTION_MODE_NAMES, MAX_EPISODE_STEPS,
+    MAX_RECOVERY_TRIES,
 };
 pub use error::{EnvError, Result};
 #[cfg(feature = "policy")]

@@ -24,6 +24,7 @@ use rand::Rng;
 
 use crate::collision::ArmCollision;
 use crate::error::{EnvError, Result};
+use crate::names::parse_name;
 use crate::reward::distance;
 use crate::task::goal_is_valid;
 use crate::workspace::Aabb;
@@ -101,15 +102,13 @@ impl fmt::Display for ScenarioKind {
 impl FromStr for ScenarioKind {
     type Err = EnvError;
     fn from_str(s: &str) -> Result<Self> {
-        let key = s.trim().to_ascii_lowercase().replace('_', "-");
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == key)
-            .ok_or_else(|| EnvError::UnknownName {
-                what: "scenario",
-                given: s.to_string(),
-                valid: SCENARIO_NAMES,
-            })
+        parse_name(
+            s,
+            &Self::ALL,
+            |k, key| k.name() == key,
+            "scenario",
+            SCENARIO_NAMES,
+        )
     }
 }
 

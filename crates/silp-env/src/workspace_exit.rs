@@ -3,6 +3,7 @@
 use std::str::FromStr;
 
 use crate::error::{EnvError, Result};
+use crate::names::parse_name;
 
 /// What a step does whose motion would take the TCP out of the workspace without touching
 /// anything (docs/DESIGN.md "MDP"). A motion that also touches the table or the obstacle is
@@ -37,15 +38,13 @@ impl WorkspaceExit {
 impl FromStr for WorkspaceExit {
     type Err = EnvError;
     fn from_str(s: &str) -> Result<Self> {
-        let key = s.trim().to_ascii_lowercase();
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == key)
-            .ok_or_else(|| EnvError::UnknownName {
-                what: "workspace_exit",
-                given: s.to_string(),
-                valid: WORKSPACE_EXIT_NAMES,
-            })
+        parse_name(
+            s,
+            &Self::ALL,
+            |k, key| k.name() == key,
+            "workspace_exit",
+            WORKSPACE_EXIT_NAMES,
+        )
     }
 }
 

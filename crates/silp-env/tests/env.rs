@@ -500,3 +500,16 @@ fn distances_of_huge_coordinates_are_finite() {
     assert!((d / 5e160 - 1.0).abs() < 1e-15, "{d}");
     assert_eq!(distance(&[0.3, 0.4, 0.0], &[0.0, 0.0, 0.0]), 0.5);
 }
+
+#[test]
+fn action_mode_names_round_trip_and_unknown_ones_list_the_valid() {
+    for m in ActionMode::ALL {
+        assert_eq!(m.name().parse::<ActionMode>().unwrap(), m);
+    }
+    assert_eq!(
+        " Strict ".parse::<ActionMode>().unwrap(),
+        ActionMode::Strict
+    );
+    let e = "wrap".parse::<ActionMode>().unwrap_err().to_string();
+    assert_eq!(e, "unknown action_mode \"wrap\"; valid: clip, strict");
+}

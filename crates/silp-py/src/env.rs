@@ -1,15 +1,13 @@
-//! Python view of `silp-env`: the single `Env` and shared config parsing.
+//! Python view of `silp-env`: the single `Env` and the parsing of tasks and episodes.
 
 use numpy::{PyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use silp_env::{
-    Aabb, ActionMode, EnvConfig, Episode, FilterStats, ReachEnv, RewardConfig, SafetyFilterConfig,
-    Scenario, TaskId,
-};
+use silp_env::{Aabb, Episode, FilterStats, ReachEnv, TaskId};
 use silp_kin::STATE_DIM;
 
 use crate::arrays::{as_f64, check_finite, rows};
+use crate::env_config::{self, PyEnvConfig};
 use crate::errors::{env_err, shape_err, silp_err};
 use crate::kin::Robot;
 
@@ -28,56 +26,6 @@ pub fn parse_task(task: &Bound<'_, PyAny>) -> PyResult<TaskId> {
             silp_env::TASK_NAMES
         ),
     ))
-}
-
-/// Builds and validates an [`EnvConfig`] from keyword arguments.
-#[allow(clippy::too_many_arguments)]
-pub fn make_config(
-    task: &Bound<'_, PyAny>,
-    max_steps: u32,
-    success_radius: Option<f64>,
-    action_mode: &str,
-    tool_length: Option<f64>,
-    urdf: Option<std::path::PathBuf>,
-    recovery_tries: u32,
-    scenario: &str,
-    safety_filter: bool,
-    safety_margin: f64,
-    workspace_exit: &str,
-    collision_handling: &str,
-) -> PyResult<EnvConfig> {
-    let action_mode = match action_mode {
-        "clip" => ActionMode::Clip,
-        "strict" => ActionMode::Strict,
-        other => {
-            return Err(silp_err(
-                "UnknownNameError",
-                format!("action_mode {other:?}; valid: 'clip', 'strict'"),
-            ))
-        }
-    };
-    let cfg = EnvConfig {
-        task: parse_task(task)?,
-        max_steps,
-        reward: RewardConfig {
-            success_radius: success_radius.unwrap_or(silp_env::DEFAULT_SUCCESS_RADIUS),
-            ..RewardConfig::default()
-        },
-        action_mode,
-        tool_length,
-        urdf,
-        recovery_tries,
-        scenario: Scenario::of(scenario.parse().map_err(env_err)?),
-        workspace_exit: workspace_exit.parse().map_err(env_err)?,
-        collision_handling: collision_handling.parse().map_err(env_err)?,
-        safety_filter: safety_filter.then_some(SafetyFilterConfig {
-            margin: safety_margin,
-            ..SafetyFilterConfig::default()
-        }),
-        ..EnvConfig::default()
-    };
-    cfg.validate().map_err(env_err)?;
-    Ok(cfg)
 }
 
 /// Parses `(start_joints, obstacle, goal)` into an [`Episode`].
@@ -154,71 +102,37 @@ impl Env {
     /// Creates the environment; call `reset` before `step`.
     ///
     /// Args:
-    ///     task: 1, 2, 3, "task1".."task3", or "task2-wide" / "task3-wide" (the obstacle
-    ///         centre drawn over the whole workspace instead of the authors' region).
+    ///     task: as for `EnvConfig` (default 2).
     ///     seed: seed of the env's random stream (episodes and recovery actions).
-    ///     max_steps: episode limit T.
-    ///     success_radius: goal tolerance err in metres (default DEFAULT_SUCCESS_RADIUS, 0.05).
-    ///     action_mode: "clip" (clip finite out-of-range actions) or "strict" (raise).
-    ///     tool_length: flange to TCP length in metres (default from the URDF, 0.235).
-    ///     urdf: path of a URDF to use instead of the shipped UR5e.
-    ///     recovery_tries: with collision_handling "in-step", random actions tried inside
-    ///         the colliding step to continue.
-    ///     scenario: "static" (the paper's), "obstacle-jump", "goal-jump", "jump",
-    ///         "obstacle-drift" or "goal-drift": how the obstacle/goal move in an episode.
-    ///     safety_filter: pass every action through the QP safety filter.
-    ///     safety_margin: the filter's clearance to the obstacle and the table (m).
-    ///     workspace_exit: what a motion that would take the TCP out of the workspace
-    ///         (touching nothing) does: "collision" (-10, stepped back, random recovery;
-    ///         the default) or "stay" (refused: the arm stays, the usual -|ee - g|, not a
-    ///         collision).
-    ///     collision_handling: what follows a colliding step (SILP+ §4.3): "store"
-    ///         (type-2, the default: the next steps execute random actions until one is
-    ///         collision-free, each a real step), "skip" (type-1: the same steps; a learner
-    ///         does not store the collision rows), "terminate" (type-0: the episode ends),
-    ///         or "in-step" (the random continuation is found inside the colliding step).
+    ///     config: an `EnvConfig`; or instead the same keywords (max_steps, success_radius,
+    ///         action_mode, tool_length, urdf, recovery_tries, scenario, safety_filter,
+    ///         safety_margin, workspace_exit, collision_handling), as for `EnvConfig`.
     ///
     /// Raises:
-    ///     UnknownNameError, InvalidConfigError, UrdfError, UrdfNotFoundError.
+    ///     UnknownNameError, InvalidConfigError, UrdfError, UrdfNotFoundError; TypeError
+    ///     for an unknown keyword.
     #[new]
-    #[pyo3(signature = (task=None, seed=0, max_steps=100, success_radius=None, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (task=None, seed=0, *, config=None, **settings))]
     fn new(
         py: Python<'_>,
         task: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
-        #[pyo3(from_py_with = crate::ints::max_steps)] max_steps: u32,
-        success_radius: Option<f64>,
-        action_mode: &str,
-        tool_length: Option<f64>,
-        urdf: Option<std::path::PathBuf>,
-        #[pyo3(from_py_with = crate::ints::recovery_tries)] recovery_tries: u32,
-        scenario: &str,
-        safety_filter: bool,
-        safety_margin: f64,
-        workspace_exit: &str,
-        collision_handling: &str,
+        config: Option<&Bound<'_, PyEnvConfig>>,
+        settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let two = 2i64.into_pyobject(py)?.into_any();
-        let task = task.unwrap_or(&two);
-        let cfg = make_config(
-            task,
-            max_steps,
-            success_radius,
-            action_mode,
-            tool_length,
-            urdf,
-            recovery_tries,
-            scenario,
-            safety_filter,
-            safety_margin,
-            workspace_exit,
-            collision_handling,
-        )?;
+        let cfg = env_config::resolve(py, task, config, settings)?;
         Ok(Self {
             inner: ReachEnv::new(cfg, seed).map_err(env_err)?,
             last_action: None,
         })
+    }
+
+    /// The env's settings.
+    #[getter]
+    fn config(&self) -> PyEnvConfig {
+        PyEnvConfig {
+            inner: self.inner.config().clone(),
+        }
     }
 
     /// Starts a new episode; returns the (15,) state. `seed` reseeds the stream first.

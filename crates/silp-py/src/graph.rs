@@ -6,7 +6,6 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use silp_env::ArmCollision;
-use silp_env::RewardConfig;
 use silp_graph::{
     prm_actions, DemoSource, FinishConfig, HindsightStrategy, PrmConfig, PrmOutcome, PrmPlanner,
     SilpPlanConfig, SilpPlanner,
@@ -14,6 +13,7 @@ use silp_graph::{
 use silp_kin::{RobotModel, STATE_DIM};
 
 use crate::arrays::{as_f64, rows};
+use crate::env_config::{self, PyEnvConfig};
 use crate::errors::{graph_err, shape_err, silp_err};
 use crate::signals::SignalCheck;
 
@@ -22,21 +22,13 @@ fn default_robot() -> &'static RobotModel {
     ROBOT.get_or_init(RobotModel::default)
 }
 
-/// The robot of `urdf` / `tool_length` (the keywords of `Env`), or `None` when both are
-/// unset: the shipped model, which the callers keep loaded once.
-fn custom_robot(
-    tool_length: Option<f64>,
-    urdf: Option<std::path::PathBuf>,
-) -> PyResult<Option<RobotModel>> {
-    if tool_length.is_none() && urdf.is_none() {
+/// The robot of `env` (its `urdf` / `tool_length`), or `None` when both are unset: the
+/// shipped model, which the callers keep loaded once.
+fn custom_robot(env: &silp_env::EnvConfig) -> PyResult<Option<RobotModel>> {
+    if env.tool_length.is_none() && env.urdf.is_none() {
         return Ok(None);
     }
-    let cfg = silp_env::EnvConfig {
-        tool_length,
-        urdf,
-        ..silp_env::EnvConfig::default()
-    };
-    cfg.build_robot().map(Some).map_err(crate::errors::env_err)
+    env.build_robot().map(Some).map_err(crate::errors::env_err)
 }
 
 fn source_name(s: DemoSource) -> &'static str {
@@ -55,18 +47,18 @@ fn source_name(s: DemoSource) -> &'static str {
 ///     states: (R, 15) float64 visited states of every episode back to back.
 ///     offsets: (E + 1,) int64; episode e is rows offsets[e]:offsets[e+1].
 ///     reached: optional (E,) bool, whether episode e reached its real goal; None tests
-///         the last state against success_radius.
+///         the last state against env's success radius.
 ///     d: roadmap edge threshold on end-effector distance (m).
 ///     strategy: hindsight goal when the real goal was missed: "final", "closest", "random".
 ///     check_edges: collision-check proximity edges along joint-space segments (SILP+).
 ///     edge_resolution: joint-space resolution of that check (rad).
-///     success_radius: goal tolerance of the relabelled rewards (m; default DEFAULT_SUCCESS_RADIUS).
 ///     seed: seed of the "random" strategy.
 ///     finish_radius: goal-completion segments (ours, not the paper's): from every visited
 ///         state within this distance (m) of the real goal, the collision-checked straight
 ///         joint-space move into it, appended after the episode's demo; 0 turns them off.
 ///     finish_max_actions: longest goal-completion segment, in actions.
-///     tool_length, urdf: the robot, as for `Env` (plan for the env that made `states`).
+///     env: the `EnvConfig` of the env that made `states` (default `EnvConfig()`): its
+///         robot (urdf, tool_length) and its success radius, which the relabelled rewards use.
 ///
 /// Returns:
 ///     dict of arrays: obs (N, 15), act (N, 3), rew (N,), next_obs (N, 15), done (N,),
@@ -76,7 +68,7 @@ fn source_name(s: DemoSource) -> &'static str {
 /// Raises:
 ///     ShapeError, NonFiniteError, UnknownNameError, InvalidConfigError, InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, success_radius=None, seed=0, finish_radius=0.0, finish_max_actions=4, tool_length=None, urdf=None))]
+#[pyo3(signature = (states, offsets, reached=None, d=0.15, strategy="final", check_edges=false, edge_resolution=0.02, seed=0, finish_radius=0.0, finish_max_actions=4, env=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan_demos_batch<'py>(
     py: Python<'py>,
@@ -87,13 +79,12 @@ pub fn plan_demos_batch<'py>(
     strategy: &str,
     check_edges: bool,
     edge_resolution: f64,
-    success_radius: Option<f64>,
     #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
     finish_radius: f64,
     #[pyo3(from_py_with = crate::ints::finish_max_actions)] finish_max_actions: usize,
-    tool_length: Option<f64>,
-    urdf: Option<std::path::PathBuf>,
+    env: Option<&Bound<'py, PyEnvConfig>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let env = env_config::or_default(env);
     let strategy: HindsightStrategy = strategy.parse().map_err(graph_err)?;
     let s = as_f64(states, "states")?;
     let (_, batched, flat) = rows(&s, "states", STATE_DIM)?;
@@ -122,10 +113,7 @@ pub fn plan_demos_batch<'py>(
         strategy,
         check_edges,
         edge_resolution,
-        reward: RewardConfig {
-            success_radius: success_radius.unwrap_or(silp_env::DEFAULT_SUCCESS_RADIUS),
-            ..RewardConfig::default()
-        },
+        reward: env.reward,
         seed,
         finish: (finish_radius != 0.0).then_some(FinishConfig {
             radius: finish_radius,
@@ -133,7 +121,7 @@ pub fn plan_demos_batch<'py>(
         }),
         ..SilpPlanConfig::default()
     };
-    let robot = custom_robot(tool_length, urdf)?;
+    let robot = custom_robot(&env)?;
     let planner =
         SilpPlanner::new(robot.as_ref().unwrap_or(default_robot()), cfg).map_err(graph_err)?;
     let mut signals = SignalCheck::new();
@@ -210,14 +198,14 @@ fn default_arm() -> PyResult<&'static ArmCollision> {
 ///     k: neighbours per node.
 ///     resolution: joint-space collision-check resolution of edges (rad).
 ///     seed: sampling seed.
-///     tool_length, urdf: the robot, as for `Env`.
+///     env: the `EnvConfig` whose robot (urdf, tool_length) plans (default `EnvConfig()`).
 ///
 /// Returns:
 ///     dict: outcome ("found", "no_path", "start_invalid", "goal_unreachable",
 ///     "goal_invalid"), waypoints (K, 3), actions (M, 3) (the path split into valid
 ///     actions), cost, nodes, edges, build_s, query_s.
 #[pyfunction]
-#[pyo3(signature = (start_joints, obstacle, goal, samples=100, k=10, resolution=0.02, seed=0, tool_length=None, urdf=None))]
+#[pyo3(signature = (start_joints, obstacle, goal, samples=100, k=10, resolution=0.02, seed=0, env=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn prm_plan<'py>(
     py: Python<'py>,
@@ -228,12 +216,11 @@ pub fn prm_plan<'py>(
     #[pyo3(from_py_with = crate::ints::k)] k: usize,
     resolution: f64,
     #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
-    tool_length: Option<f64>,
-    urdf: Option<std::path::PathBuf>,
+    env: Option<&Bound<'py, PyEnvConfig>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ep = crate::env::parse_episode(start_joints, obstacle, goal)?;
     let owned;
-    let arm = match custom_robot(tool_length, urdf)? {
+    let arm = match custom_robot(&env_config::or_default(env))? {
         None => default_arm()?,
         Some(robot) => {
             owned = ArmCollision::new(&robot).map_err(crate::errors::env_err)?;

@@ -70,6 +70,24 @@ pub fn opt_seed(obj: &Bound<'_, PyAny>) -> PyResult<Option<u64>> {
     }
 }
 
+/// The optional `max_steps` setting of `EnvConfig` (`None`: the default).
+pub fn opt_max_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<u32>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        max_steps(obj).map(Some)
+    }
+}
+
+/// The optional `recovery_tries` setting of `EnvConfig` (`None`: the default).
+pub fn opt_recovery_tries(obj: &Bound<'_, PyAny>) -> PyResult<Option<u32>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        recovery_tries(obj).map(Some)
+    }
+}
+
 /// A sequence of integers named `name` (`seeds[3]` in messages).
 fn int_list(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<u64>> {
     let mut out = Vec::new();

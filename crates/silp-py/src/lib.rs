@@ -6,6 +6,7 @@
 
 mod arrays;
 mod env;
+mod env_config;
 mod errors;
 mod graph;
 mod ints;
@@ -23,6 +24,7 @@ use pyo3::prelude::*;
 fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let _ = env_logger::Builder::from_env(env_logger::Env::new().filter("SILP_LOG")).try_init();
     m.add_class::<kin::Robot>()?;
+    m.add_class::<env_config::PyEnvConfig>()?;
     m.add_class::<env::Env>()?;
     m.add_class::<vec_env::VecEnv>()?;
     m.add_class::<policy::NativePolicy>()?;
@@ -46,6 +48,7 @@ fn _silp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_PLAN_STATES", silp_graph::MAX_PLAN_STATES)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(split_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(env_config::_env_config_from_dict, m)?)?;
     m.add_function(wrap_pyfunction!(mcap::record_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(graph::plan_demos_batch, m)?)?;
     m.add_function(wrap_pyfunction!(graph::prm_plan, m)?)?;

@@ -7,7 +7,7 @@ use silp_env::mcap_log::McapRolloutWriter;
 use silp_env::{split_seed, ReachEnv};
 
 use crate::arrays::as_f64;
-use crate::env::make_config;
+use crate::env_config::{self, PyEnvConfig};
 use crate::errors::{env_err, silp_err};
 
 /// Rolls out `policy` on `episodes` episodes and writes them to an MCAP file that
@@ -21,10 +21,10 @@ use crate::errors::{env_err, silp_err};
 /// Args:
 ///     path: output file.
 ///     policy: callable mapping a (1, 15) float64 state array to a (1, 3) or (3,) action.
-///     task, episodes, seed, max_steps, success_radius, scenario, safety_filter,
-///     safety_margin: as for `VecEnv`.
+///     task, seed: as for `Env`.
+///     episodes: episodes to record.
 ///     draws: the draw indices to record; `episodes` must equal their number.
-///     workspace_exit, collision_handling: as for `VecEnv`.
+///     config: an `EnvConfig`; or instead its keywords, as for `Env`.
 ///
 /// Returns:
 ///     dict with episodes, steps, successes, collisions.
@@ -32,7 +32,7 @@ use crate::errors::{env_err, silp_err};
 /// Raises:
 ///     OutputError: the file cannot be written. ShapeError/NonFiniteError: a bad action.
 #[pyfunction]
-#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, max_steps=100, success_radius=None, scenario="static", safety_filter=false, safety_margin=0.02, draws=None, workspace_exit="collision", collision_handling="store"))]
+#[pyo3(signature = (path, policy, task=None, episodes=10, seed=0, draws=None, *, config=None, **settings))]
 #[allow(clippy::too_many_arguments)]
 pub fn record_mcap<'py>(
     py: Python<'py>,
@@ -41,15 +41,11 @@ pub fn record_mcap<'py>(
     task: Option<&Bound<'py, PyAny>>,
     #[pyo3(from_py_with = crate::ints::episodes)] episodes: u64,
     #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
-    #[pyo3(from_py_with = crate::ints::max_steps)] max_steps: u32,
-    success_radius: Option<f64>,
-    scenario: &str,
-    safety_filter: bool,
-    safety_margin: f64,
     #[pyo3(from_py_with = crate::ints::opt_draws)] draws: Option<Vec<u64>>,
-    workspace_exit: &str,
-    collision_handling: &str,
+    config: Option<&Bound<'py, PyEnvConfig>>,
+    settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = env_config::resolve(py, task, config, settings)?;
     silp_env::mcap_log::check_rollout_episodes(episodes).map_err(env_err)?;
     let draws = match draws {
         Some(d) if d.len() as u64 != episodes => {
@@ -67,21 +63,6 @@ pub fn record_mcap<'py>(
             "policy must be callable: state (1, 15) -> action (1, 3)".into(),
         ));
     }
-    let two = 2i64.into_pyobject(py)?.into_any();
-    let cfg = make_config(
-        task.unwrap_or(&two),
-        max_steps,
-        success_radius,
-        "clip",
-        None,
-        None,
-        100,
-        scenario,
-        safety_filter,
-        safety_margin,
-        workspace_exit,
-        collision_handling,
-    )?;
     let mut log = McapRolloutWriter::create(&path).map_err(env_err)?;
     let meta: std::collections::BTreeMap<String, String> = [
         ("task", cfg.task.to_string()),
@@ -91,8 +72,8 @@ pub fn record_mcap<'py>(
         ("policy", "python callable".to_string()),
         ("max_steps", cfg.max_steps.to_string()),
         ("success_radius", cfg.reward.success_radius.to_string()),
-        ("scenario", scenario.to_string()),
-        ("safety_filter", safety_filter.to_string()),
+        ("scenario", cfg.scenario.kind.name().to_string()),
+        ("safety_filter", cfg.safety_filter.is_some().to_string()),
         ("workspace_exit", cfg.workspace_exit.name().to_string()),
         (
             "collision_handling",

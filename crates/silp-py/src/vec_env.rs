@@ -9,7 +9,8 @@ use silp_env::StepBuffers;
 use silp_kin::STATE_DIM;
 
 use crate::arrays::{as_f64, rows};
-use crate::env::{episode_dict, filter_dict, make_config, parse_episode, stats_dict};
+use crate::env::{episode_dict, filter_dict, parse_episode, stats_dict};
+use crate::env_config::PyEnvConfig;
 use crate::errors::{env_err, shape_err, silp_err};
 
 /// N environments stepped in one call with same-step auto-reset.
@@ -98,40 +99,16 @@ impl VecEnv {
     ///
     /// Args: as `Env`, plus `num_envs` (>= 1).
     #[new]
-    #[pyo3(signature = (task=None, num_envs=1, seed=0, max_steps=100, success_radius=None, action_mode="clip", tool_length=None, urdf=None, recovery_tries=100, scenario="static", safety_filter=false, safety_margin=0.02, workspace_exit="collision", collision_handling="store"))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (task=None, num_envs=1, seed=0, *, config=None, **settings))]
     fn new(
         py: Python<'_>,
         task: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::ints::num_envs)] num_envs: usize,
         #[pyo3(from_py_with = crate::ints::seed)] seed: u64,
-        #[pyo3(from_py_with = crate::ints::max_steps)] max_steps: u32,
-        success_radius: Option<f64>,
-        action_mode: &str,
-        tool_length: Option<f64>,
-        urdf: Option<std::path::PathBuf>,
-        #[pyo3(from_py_with = crate::ints::recovery_tries)] recovery_tries: u32,
-        scenario: &str,
-        safety_filter: bool,
-        safety_margin: f64,
-        workspace_exit: &str,
-        collision_handling: &str,
+        config: Option<&Bound<'_, PyEnvConfig>>,
+        settings: Option<&Bound<'_, pyo3::types::PyDict>>,
     ) -> PyResult<Self> {
-        let two = 2i64.into_pyobject(py)?.into_any();
-        let cfg = make_config(
-            task.unwrap_or(&two),
-            max_steps,
-            success_radius,
-            action_mode,
-            tool_length,
-            urdf,
-            recovery_tries,
-            scenario,
-            safety_filter,
-            safety_margin,
-            workspace_exit,
-            collision_handling,
-        )?;
+        let cfg = crate::env_config::resolve(py, task, config, settings)?;
         let inner = silp_env::VecEnv::new(cfg, num_envs, seed).map_err(env_err)?;
         let n = num_envs;
         Ok(Self {
@@ -163,7 +140,7 @@ impl VecEnv {
     /// ones, or the random ones of recovery steps after a collision.
     fn executed_actions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.inner.len();
-        Ok(PyArray1::from_slice(py, self.inner.executed_actions()).reshape([n, 3])?)
+        PyArray1::from_slice(py, self.inner.executed_actions()).reshape([n, 3])
     }
 
     /// The collision handling's name ("store", "skip", "terminate" or "in-step").
@@ -211,6 +188,14 @@ impl VecEnv {
     #[getter]
     fn success_radius(&self) -> f64 {
         self.inner.envs()[0].config().reward.success_radius
+    }
+
+    /// The settings every env of the batch shares.
+    #[getter]
+    fn config(&self) -> PyEnvConfig {
+        PyEnvConfig {
+            inner: self.inner.envs()[0].config().clone(),
+        }
     }
 
     /// Resets every env; returns the (N, 15) observation buffer.

@@ -33,9 +33,9 @@ def final_policies(cfg, agent) -> list[tuple[str, torch.nn.Module]]:
 
 def episode_set_key(cfg) -> tuple:
     """What decides the episodes a run's evaluation plays, besides their number and seed."""
-    return (cfg.env_task, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, *cfg.step_kwargs().values())
+    return (*cfg.eval_env_config().to_dict().items(), cfg.eval_reachable_only)
 
 
 def episode_set(cfg, episodes: int, seed: int) -> Evaluator:
     """``episodes`` episodes of seed ``seed`` as the run of ``cfg`` evaluates them."""
-    return Evaluator(cfg.env_task, episodes, seed, cfg.max_steps, cfg.eval_radius, cfg.eval_reachable_only, **cfg.step_kwargs())
+    return Evaluator(cfg.eval_env_config(), episodes, seed, cfg.eval_reachable_only)

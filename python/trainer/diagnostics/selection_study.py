@@ -63,15 +63,12 @@ def play(ev: Evaluator, path: Path) -> tuple[np.ndarray, np.ndarray]:
 def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
     cfg = json.loads((run / "config.json").read_text())
     tc = TrainConfig.from_json(json.dumps(cfg))
-    radius = cfg["eval_success_radius"] if cfg["eval_success_radius"] is not None else cfg["success_radius"]
     snaps = snapshots(run, cfg["actor_ema"])
     cache_path = out / f"{run.parent.name}_{run.name}.npz"
     cache = dict(np.load(cache_path)) if cache_path.exists() else {}
     sets = {}
     for name, episodes, seed in (("val", a.val_episodes, cfg["validation_seed"]), ("test", a.test_episodes, cfg["test_seed"])):
-        sets[name] = Evaluator(
-            tc.env_task, episodes, seed, cfg["max_steps"], radius, cfg["eval_reachable_only"], **tc.step_kwargs()
-        )
+        sets[name] = Evaluator(tc.eval_env_config(), episodes, seed, tc.eval_reachable_only)
     for i, (epoch, policy, path) in enumerate(snaps):
         for name, ev in sets.items():
             key = f"{name}/{epoch}/{policy}"

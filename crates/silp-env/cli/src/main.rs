@@ -3,21 +3,23 @@
 //!
 //! Logging goes to stderr, filtered by the `SILP_LOG` variable (e.g. `SILP_LOG=debug`).
 
+mod env_args;
+
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use env_args::EnvArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use silp_env::mcap_log::McapRolloutWriter;
 use silp_env::{
-    reachable, Aabb, CollisionHandling, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy,
-    RapierScene, ReachEnv, SafetyFilterConfig, SamplerStats, Scenario, ScenarioKind, TaskId,
-    WorkspaceExit, TASK1_GOAL, TASK1_START,
+    reachable, Aabb, Contact, EnvConfig, EnvError, FilterOutcome, NativePolicy, RapierScene,
+    ReachEnv, SamplerStats, TaskId, TASK1_GOAL, TASK1_START,
 };
 use silp_graph::{prm_actions, PrmConfig, PrmPlanner};
 
@@ -79,18 +81,6 @@ impl Policy {
             Policy::Actor(p) => p.display().to_string(),
         }
     }
-}
-
-fn parse_scenario(s: &str) -> std::result::Result<ScenarioKind, EnvError> {
-    s.parse()
-}
-
-fn parse_workspace_exit(s: &str) -> std::result::Result<WorkspaceExit, EnvError> {
-    s.parse()
-}
-
-fn parse_collision_handling(s: &str) -> std::result::Result<CollisionHandling, EnvError> {
-    s.parse()
 }
 
 /// What the PRM policy did over a rollout.
@@ -181,9 +171,8 @@ fn parse_task(s: &str) -> std::result::Result<TaskId, EnvError> {
 
 #[derive(clap::Args, Debug)]
 struct RolloutArgs {
-    /// Task: 1, 2 or 3 (or task1, task2, task3).
-    #[arg(long, value_parser = parse_task)]
-    task: TaskId,
+    #[command(flatten)]
+    env: EnvArgs,
     /// Number of episodes to run.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
     episodes: u64,
@@ -193,28 +182,9 @@ struct RolloutArgs {
     /// Policy that picks the actions: random, prm, or a trained actor's .safetensors file.
     #[arg(long, value_parser = parse_policy, default_value = "random")]
     policy: Policy,
-    /// Dynamic scenario: static, obstacle-jump, goal-jump, jump, obstacle-drift, goal-drift.
-    #[arg(long, value_parser = parse_scenario, default_value = "static")]
-    scenario: ScenarioKind,
-    /// Pass every action through the QP safety filter.
-    #[arg(long)]
-    safety_filter: bool,
-    /// Safety filter clearance to the obstacle and table (m).
-    #[arg(long, default_value_t = SafetyFilterConfig::default().margin)]
-    safety_margin: f64,
-    /// A motion out of the workspace: collision (-10, the default) or stay (refused).
-    #[arg(long, value_parser = parse_workspace_exit, default_value = "collision")]
-    workspace_exit: WorkspaceExit,
-    /// After a collision: store (SILP+ type-2, the default: random actions as the next
-    /// steps), skip (type-1), terminate (type-0) or in-step (random recovery inside the step).
-    #[arg(long, value_parser = parse_collision_handling, default_value = "store")]
-    collision_handling: CollisionHandling,
     /// Output MCAP file (created or overwritten).
     #[arg(long)]
     out: PathBuf,
-    /// Episode step limit T [default: the env's, 100].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
-    max_steps: Option<u32>,
     /// PRM policy: configurations sampled per roadmap (the paper's comparison used 100).
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     prm_samples: u64,
@@ -262,26 +232,12 @@ fn policy_rng(seed: u64, stream: u64) -> ChaCha8Rng {
 }
 
 fn rollout(args: &RolloutArgs) -> Result<()> {
-    let defaults = EnvConfig::default();
-    let safety_filter = args.safety_filter.then_some(SafetyFilterConfig {
-        margin: args.safety_margin,
-        ..SafetyFilterConfig::default()
-    });
-    let cfg = EnvConfig {
-        task: args.task,
-        max_steps: args.max_steps.unwrap_or(defaults.max_steps),
-        scenario: Scenario::of(args.scenario),
-        safety_filter,
-        workspace_exit: args.workspace_exit,
-        collision_handling: args.collision_handling,
-        ..defaults
-    };
-    let max_steps = cfg.max_steps;
+    let cfg = args.env.config();
     let mut native = match &args.policy {
         Policy::Actor(p) => Some(NativePolicy::load(p)?),
         _ => None,
     };
-    let mut env = ReachEnv::new(cfg, args.seed).context("building the environment")?;
+    let mut env = ReachEnv::new(cfg.clone(), args.seed).context("building the environment")?;
     let mut rng = policy_rng(args.seed, POLICY_STREAM);
     // Every setting is checked before the output file is touched.
     silp_env::mcap_log::check_rollout_episodes(args.episodes)?;
@@ -295,18 +251,19 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
     }
     let mut log = McapRolloutWriter::create(&args.out)?;
     let meta: BTreeMap<String, String> = [
-        ("task", args.task.to_string()),
+        ("task", cfg.task.to_string()),
         ("episodes", args.episodes.to_string()),
         ("seed", args.seed.to_string()),
         ("policy", args.policy.name()),
-        ("scenario", args.scenario.to_string()),
-        ("safety_filter", args.safety_filter.to_string()),
-        ("workspace_exit", args.workspace_exit.name().to_string()),
+        ("scenario", cfg.scenario.kind.to_string()),
+        ("safety_filter", cfg.safety_filter.is_some().to_string()),
+        ("workspace_exit", cfg.workspace_exit.name().to_string()),
         (
             "collision_handling",
-            args.collision_handling.name().to_string(),
+            cfg.collision_handling.name().to_string(),
         ),
-        ("max_steps", max_steps.to_string()),
+        ("max_steps", cfg.max_steps.to_string()),
+        ("success_radius", cfg.reward.success_radius.to_string()),
         ("silp_env_version", env!("CARGO_PKG_VERSION").to_string()),
     ]
     .into_iter()
@@ -356,10 +313,10 @@ fn rollout(args: &RolloutArgs) -> Result<()> {
         args.out.display(),
         start.elapsed().as_secs_f64()
     );
-    if args.safety_filter {
+    if let Some(f) = cfg.safety_filter {
         println!(
             "safety filter (margin {} m): {projected} actions projected, {relaxed} relaxed (infeasible QP fallback), {backtracked} scaled back by the exact check",
-            args.safety_margin
+            f.margin
         );
     }
     if tally.queries > 0 {
