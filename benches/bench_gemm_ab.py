@@ -46,8 +46,8 @@ def main(argv: list[str] | None = None) -> None:
         agents = {}
         for gemm in ("torch", "openblas"):
             torch.manual_seed(0)
-            agents[gemm] = Agent(TrainConfig(algo=algo, hidden=hidden, method=a.method, gemm=gemm, update_impl="manual"), torch.device("cpu"))
-        n_demo = agents["torch"].cfg.demo_batch if a.method == "silp" else 0
+            agents[gemm] = Agent(TrainConfig.of(algo=algo, hidden=hidden, method=a.method, gemm=gemm, update_impl="manual"), torch.device("cpu"))
+        n_demo = agents["torch"].cfg.method.demo_batch if a.method == "silp" else 0
 
         def block(agent: Agent, n: int) -> float:
             bs = [buf.sample(rng, 256 - n_demo) for _ in range(n)]

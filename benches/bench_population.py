@@ -40,7 +40,7 @@ def random_batch(rng: np.random.Generator) -> Batch:
 
 def agent(seed: int, impl: str) -> Agent:
     torch.manual_seed(seed)
-    return Agent(TrainConfig(method="baseline", seed=seed, update_impl=impl), CPU)
+    return Agent(TrainConfig.of(method="baseline", seed=seed, update_impl=impl), CPU)
 
 
 def single_run(impl: str, batches: list[Batch]) -> Callable[[int], object]:

@@ -55,7 +55,7 @@ class FreeProducts(Gemm):
 
 def stepper(hidden: tuple[int, ...], method: str, free: bool):
     torch.manual_seed(0)
-    cfg = TrainConfig(algo="sac", hidden=hidden, method=method, matmul_precision="fp32", update_impl="manual", gemm="torch")
+    cfg = TrainConfig.of(algo="sac", hidden=hidden, method=method, matmul_precision="fp32", update_impl="manual", gemm="torch")
     agent = Agent(cfg, torch.device("cpu"))
     if agent.manual is None:
         raise SystemExit("the manual SAC update does not cover this configuration")

@@ -40,10 +40,10 @@ def update_step(agent: Agent, rng: np.random.Generator) -> Callable[[], None]:
     interaction buffer and 32 from a demo buffer for SILP (the batch mix), 256 otherwise."""
     cfg = agent.cfg
     buf, demos = filled(100_000, rng), filled(10_000, rng)
-    n_demo = cfg.demo_batch if cfg.method == "silp" else 0
+    n_demo = cfg.method.demo_batch if cfg.method.name == "silp" else 0
 
     def step() -> None:
-        b = buf.sample(rng, cfg.batch_size - n_demo)
+        b = buf.sample(rng, cfg.algo.batch_size - n_demo)
         if n_demo:
             b = Batch.cat(b, demos.sample(rng, n_demo))
         agent.update(b, n_demo)
@@ -58,7 +58,7 @@ def run(
     torch.set_num_threads(1)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    cfg = TrainConfig(algo=algo, hidden=hidden, method=method, matmul_precision=precision, update_impl=impl, gemm=gemm)
+    cfg = TrainConfig.of(algo=algo, hidden=hidden, method=method, matmul_precision=precision, update_impl=impl, gemm=gemm)
     agent = Agent(cfg, torch.device("cpu"))
     if compile:
         for net in [agent.actor, *agent.critics, *agent.critics_target, *([agent.actor_target] if agent.actor_target else [])]:

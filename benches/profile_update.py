@@ -44,13 +44,13 @@ def main(argv: list[str] | None = None) -> None:
     rng = np.random.default_rng(0)
     # --gemm only when given, so that the script also profiles trainers from before the setting
     extra = {} if a.gemm is None else {"gemm": a.gemm}
-    cfg = TrainConfig(algo="sac", hidden=tuple(a.hidden), method=a.method, matmul_precision=a.precision, update_impl=a.impl, **extra)
+    cfg = TrainConfig.of(algo="sac", hidden=tuple(a.hidden), method=a.method, matmul_precision=a.precision, update_impl=a.impl, **extra)
     agent = Agent(cfg, torch.device("cpu"))
     buf, demos = filled(100_000, rng), filled(10_000, rng)
-    n_demo = cfg.demo_batch if a.method == "silp" else 0
+    n_demo = cfg.method.demo_batch if a.method == "silp" else 0
 
     def batch() -> Batch:
-        b = buf.sample(rng, cfg.batch_size - n_demo)
+        b = buf.sample(rng, cfg.algo.batch_size - n_demo)
         return Batch.cat(b, demos.sample(rng, n_demo)) if n_demo else b
 
     for _ in range(a.warmup):

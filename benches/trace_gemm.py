@@ -38,7 +38,7 @@ def trace(hidden: tuple[int, ...], method: str, backend: str, n: int, warmup: in
     """(ms per update, calls per update) per product key, and ms per whole update."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    cfg = TrainConfig(hidden=hidden, method=method, gemm=backend, update_impl="manual")
+    cfg = TrainConfig.of(hidden=hidden, method=method, gemm=backend, update_impl="manual")
     agent = Agent(cfg, torch.device("cpu"))
     assert agent.manual is not None
     g = agent.manual.gemm

@@ -57,25 +57,25 @@ def polyak(target: list[torch.Tensor], source: list[torch.Tensor], tau: float) -
 
 
 class Agent:
-    """Networks, optimisers and the update of one algorithm (``cfg.algo``)."""
+    """Networks, optimisers and the update of one algorithm (``cfg.algo.name``)."""
 
     def __init__(self, cfg: TrainConfig, device: torch.device) -> None:
         self.cfg, self.device = cfg, device
-        self.sac = cfg.algo == "sac"
-        bf16 = cfg.matmul_precision == "bf16"
+        self.sac = cfg.algo.name == "sac"
+        bf16 = cfg.algo.matmul_precision == "bf16"
         if bf16 and device.type == "cpu" and not cpu_bf16_native():
             warnings.warn(
                 "--matmul-precision bf16 on a CPU without native bfloat16 (no AVX512-BF16/AMX): torch emulates "
                 "the products, so an update runs many times slower than fp32 (the default)", RuntimeWarning, stacklevel=2)
-        self.actor = Actor(OBS, ACT, cfg.hidden, stochastic=self.sac, goal_delta=cfg.goal_delta, bf16=bf16).to(device)
+        self.actor = Actor(OBS, ACT, cfg.algo.hidden, stochastic=self.sac, goal_delta=cfg.algo.goal_delta, bf16=bf16).to(device)
         self.critics = nn.ModuleList([
-            Critic(OBS, ACT, cfg.hidden, cfg.critic_layer_norm, cfg.goal_delta, bf16)
+            Critic(OBS, ACT, cfg.algo.hidden, cfg.algo.critic_layer_norm, cfg.algo.goal_delta, bf16)
             for _ in range(2 if self.sac else 1)
         ]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
         # Weight averages of the actor for evaluation only (TrainConfig.actor_ema)
-        self.actor_emas = [copy.deepcopy(self.actor).requires_grad_(False) for _ in cfg.actor_ema]
+        self.actor_emas = [copy.deepcopy(self.actor).requires_grad_(False) for _ in cfg.eval.actor_ema]
         # (target, source) parameter lists of the Polyak updates after each step; parameters are
         # updated and loaded in place, so the lists stay valid.
         self.critic_pairs = (list(self.critics_target.parameters()), list(self.critics.parameters()))
@@ -83,12 +83,12 @@ class Agent:
         self.ema_params = [list(e.parameters()) for e in self.actor_emas]
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
         self.actor_params = list(self.actor.parameters())
-        self.actor_opt = torch.optim.Adam(self.actor_params, lr=cfg.actor_lr, fused=True)
-        self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.critic_lr, fused=True)
+        self.actor_opt = torch.optim.Adam(self.actor_params, lr=cfg.algo.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.algo.critic_lr, fused=True)
         self.log_alpha = torch.zeros(1, device=device, requires_grad=True)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
-        self.target_entropy = float(cfg.target_entropy)
-        self.norm = Normalizer(OBS, cfg.obs_norm, device)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.algo.alpha_lr)
+        self.target_entropy = float(cfg.algo.target_entropy)
+        self.norm = Normalizer(OBS, cfg.algo.obs_norm, device)
         self.manual = None if not cfg.manual_update else ManualSAC(self) if self.sac else ManualDDPG(self)
 
     # ---- acting -------------------------------------------------------------------------
@@ -107,8 +107,8 @@ class Agent:
             a = self.actor.sample(o)[0].cpu().numpy().astype(np.float64)
             return a
         a = self.actor(o).cpu().numpy().astype(np.float64)
-        a = np.clip(a + rng.normal(0.0, self.cfg.ddpg_noise, a.shape), -1.0, 1.0)
-        rand = rng.random(len(a)) < self.cfg.ddpg_epsilon
+        a = np.clip(a + rng.normal(0.0, self.cfg.algo.ddpg_noise, a.shape), -1.0, 1.0)
+        rand = rng.random(len(a)) < self.cfg.algo.ddpg_epsilon
         a[rand] = rng.uniform(-1.0, 1.0, (int(rand.sum()), ACT))
         return a
 
@@ -127,7 +127,7 @@ class Agent:
         else:
             assert self.actor_target is not None
             q_next = self.critics_target[0](b.next_obs, self.actor_target(b.next_obs))
-        return b.rew + torch.pow(self.cfg.gamma, b.steps) * (1.0 - b.done) * q_next
+        return b.rew + torch.pow(self.cfg.algo.gamma, b.steps) * (1.0 - b.done) * q_next
 
     def update(self, batch: Batch, n_demo: int = 0) -> dict[str, float]:
         """One gradient step on ``batch``; its last ``n_demo`` rows are demonstrations."""
@@ -155,13 +155,13 @@ class Agent:
         if n_demo > 0:
             obs_d, act_d, pi_d = b.obs[-n_demo:], b.act[-n_demo:], a_det[-n_demo:]
             with torch.no_grad():
-                if cfg.q_filter:
+                if cfg.method.q_filter:
                     q_demo = torch.maximum(self.q_min(self.critics, obs_d, act_d), b.demo_return[-n_demo:])
                     q_filter = (q_demo > self.q_min(self.critics, obs_d, pi_d)).float()
                 else:
                     q_filter = torch.ones(n_demo, device=self.device)
             bc = bc_loss(pi_d, act_d, q_filter)
-            actor_loss = cfg.lambda1 * j.sum() + cfg.lambda2 * bc
+            actor_loss = cfg.method.lambda1 * j.sum() + cfg.method.lambda2 * bc
             metrics["losses/bc"] = bc.detach().item()
             metrics["charts/q_filter_rate"] = q_filter.mean().item()
         else:
@@ -184,15 +184,15 @@ class Agent:
 
     def update_targets(self) -> None:
         """The Polyak steps after an update: target critics (and DDPG's target actor) by
-        ``cfg.tau``, then the actor averages."""
-        polyak(*self.critic_pairs, self.cfg.tau)
+        ``cfg.algo.tau``, then the actor averages."""
+        polyak(*self.critic_pairs, self.cfg.algo.tau)
         if self.actor_target_params is not None:
-            polyak(self.actor_target_params, self.actor_params, self.cfg.tau)
+            polyak(self.actor_target_params, self.actor_params, self.cfg.algo.tau)
         self.update_emas()
 
     def update_emas(self) -> None:
-        """Moves each ``cfg.actor_ema`` average towards the actor by its rate (after an actor step)."""
-        for rate, params in zip(self.cfg.actor_ema, self.ema_params):
+        """Moves each ``cfg.eval.actor_ema`` average towards the actor by its rate (after an actor step)."""
+        for rate, params in zip(self.cfg.eval.actor_ema, self.ema_params):
             polyak(params, self.actor_params, rate)
 
     def bc_update(self, demo: Batch) -> dict[str, float]:
@@ -249,6 +249,6 @@ class Agent:
             self.norm.load_state_dict({k: v.numpy() for k, v in d["obs_norm"].items()})
         if self.actor_target is not None:
             self.actor_target.load_state_dict(d["actor_target"])
-        # The config identity (checkpoint.load) has already matched cfg.actor_ema.
+        # The config identity (checkpoint.load) has already matched cfg.eval.actor_ema.
         for ema, sd in zip(self.actor_emas, d.get("actor_ema", [])):
             ema.load_state_dict(sd)

@@ -77,7 +77,7 @@ def actor_meta(cfg, **extra) -> dict:
     needs to rebuild it), plus ``extra`` (e.g. ``epoch``)."""
     from trainer.replay import ACT, OBS
 
-    return {"algo": cfg.algo, "method": cfg.method, "task": cfg.task, "hidden": list(cfg.hidden), "obs_dim": OBS, "act_dim": ACT, **extra}
+    return {"algo": cfg.algo.name, "method": cfg.method.name, "task": cfg.env.task, "hidden": list(cfg.algo.hidden), "obs_dim": OBS, "act_dim": ACT, **extra}
 
 
 def canonical_header(blob: bytes) -> bytes:

@@ -14,7 +14,7 @@ import tyro
 
 from silp import DEFAULT_SUCCESS_RADIUS
 
-from trainer.config import ConfigError, TrainConfig, preset_config, split_preset
+from trainer.config import CLI_STYLE, ConfigError, TrainConfig, preset_config, split_preset
 
 SUBCOMMANDS = {
     "sweep": "trainer.sweep",
@@ -38,7 +38,7 @@ def train_main(argv: list[str] | None = None) -> int:
         print(f"silp-train: {e}", file=sys.stderr)
         return 2
     cfg = tyro.cli(
-        TrainConfig, args=argv, default=default,
+        TrainConfig, args=argv, default=default, config=CLI_STYLE,
         description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task. "
         "--preset paper (the paper's method as written) or --preset best (ours) sets the starting values. "
         "Subcommands: silp-train sweep|report|planning-time|dynamic|diagnose --help.",
@@ -59,7 +59,7 @@ def train_main(argv: list[str] | None = None) -> int:
         k for k in last if k.startswith(("eval_ema", "select/", "test")) and k.endswith(("/success_rate", "/epoch", "/policy"))
     ]
     print(json.dumps({k: last.get(k) for k in keys}))
-    print(f"run folder: {d}  (metrics.csv, curves.png, actor.safetensors, checkpoint.pt{', policy.mcap' if cfg.mcap_episodes else ''})")
+    print(f"run folder: {d}  (metrics.csv, curves.png, actor.safetensors, checkpoint.pt{', policy.mcap' if cfg.run.mcap_episodes else ''})")
     return 0
 
 

@@ -9,11 +9,13 @@ import math
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import silp
+import tyro
 from silp import DEFAULT_SUCCESS_RADIUS
 
+Task = Literal[1, 2, 3]
 Algo = Literal["sac", "ddpg"]
 Method = Literal["baseline", "her", "silp", "bc"]
 Hindsight = Literal["final", "closest", "random"]
@@ -87,7 +89,7 @@ def preset_config(name: str, **overrides) -> "TrainConfig":
     """The :data:`PRESETS` entry ``name`` as a config, with ``overrides`` on top."""
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
-    return TrainConfig(**{**PRESETS[name], **overrides})
+    return TrainConfig.of(**{**PRESETS[name], **overrides})
 
 
 def split_preset(argv: list[str]) -> tuple[str | None, list[str]]:
@@ -110,7 +112,7 @@ def split_preset(argv: list[str]) -> tuple[str | None, list[str]]:
 def manual_supported(cfg: "TrainConfig") -> bool:
     """Whether a hand-written update implements ``cfg``'s: SAC (trainer/manual_sac.py) or
     DDPG (trainer/manual_ddpg.py) with plain MLP critics."""
-    return not cfg.critic_layer_norm
+    return not cfg.algo.critic_layer_norm
 
 
 class ConfigError(ValueError):
@@ -145,7 +147,7 @@ def _from_json_value(name: str, value: Any, hint: Any) -> Any:
         (hint,) = [a for a in args if a is not type(None)]
         args = typing.get_args(hint)
     if typing.get_origin(hint) is Literal:
-        if value not in typing.get_args(hint):
+        if not any(type(value) is type(v) and value == v for v in typing.get_args(hint)):
             raise ConfigError(f"config setting {name} must be one of {', '.join(map(str, typing.get_args(hint)))}, got {value!r}")
         return value
     if typing.get_origin(hint) is tuple:
@@ -169,27 +171,60 @@ def _from_json_value(name: str, value: Any, hint: Any) -> Any:
 
 
 @dataclass
-class TrainConfig:
-    """Everything a run depends on; written to ``config.json`` in the run folder at start."""
+class RunSettings:
+    """Bookkeeping of one run: its seed, length, folders, checkpoints and compute (the
+    compute settings change float rounding at most, so they are not part of a run's
+    identity)."""
 
-    task: int = 2
+    seed: int = 0
+    """Seeds torch, numpy and the environments."""
+    epochs: int = 1000
+    """Training epochs (paper: 1K)."""
+    checkpoint_every: int = 50
+    """Write a checkpoint every this many epochs (and at the end)."""
+    out: Path = Path("runs")
+    """Parent folder of run folders."""
+    run_name: str = ""
+    """Run folder name; default task{T}_{algo}_{method}_s{seed}."""
+    device: str = "cpu"
+    """torch device: cpu, or cuda when available."""
+    threads: int = 1
+    """torch CPU threads (1 is fastest per run; run seeds in parallel)."""
+    update_impl: UpdateImpl = "auto"
+    """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py and
+    manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
+    applies). The same losses and gradients up to float rounding, so not part of a run's
+    identity (like ``device``)."""
+    gemm: GemmBackend = "auto"
+    """Whose BLAS multiplies the hand-written updates' float32 products (trainer/gemm.py):
+    ``torch`` (MKL in torch's x86 wheels), ``openblas`` (numpy's), or ``auto`` (openblas
+    on AMD Zen 2 when numpy carries OpenBLAS: on the Zen 2 EPYC its hidden-layer
+    products are 1.18-1.22x faster, a whole update on the paper's networks 1.05x,
+    BENCHMARKS.md; on a Zen 1 EPYC the 256 x 256 ones are ~3x slower;
+    on a Zen 3 EPYC the two are even). Float rounding differs
+    between them, so like ``update_impl`` it is not part of a run's identity; one backend
+    on one machine is deterministic."""
+    resume: bool = False
+    """Continue from the run folder's last checkpoint."""
+    progress: bool = True
+    """Show a progress bar."""
+    mcap_episodes: int = 0
+    """After training, roll out this many evaluation episodes of the policy into policy.mcap."""
+
+    def __post_init__(self) -> None:
+        self.out = Path(self.out)
+
+
+@dataclass
+class EnvSettings:
+    """The task and the MDP every env of the run steps (``TrainConfig.env_config``)."""
+
+    task: Task = 2
     """Paper task: 1, 2 or 3."""
     obstacle_region: ObstacleRegion = "authors"
     """Where Tasks 2 and 3 draw the obstacle centre: ``authors`` (x in [0.3, 0.7], y in
     [0.1, 0.4], SILP+ §4.1; the env's ``task2`` / ``task3``) or ``wide`` (anywhere in the
     workspace, our first reading; the env's ``task2-wide`` / ``task3-wide``)."""
-    algo: Algo = "sac"
-    """Off-policy algorithm: sac or ddpg."""
-    method: Method = "silp"
-    """baseline (dense reward), her (hindsight relabelling), silp (planned demos + BC loss), bc (behaviour cloning)."""
-    seed: int = 0
-    """Seeds torch, numpy and the environments."""
-    epochs: int = 1000
-    """Training epochs (paper: 1K)."""
-    episodes_per_epoch: int = 10
-    """Episodes collected per epoch (IJCNN 2020: 10)."""
-    updates_per_epoch: int = 64
-    """Gradient updates per epoch (IJCNN 2020: 64)."""
     max_steps: int = 100
     """Episode limit T."""
     success_radius: float = DEFAULT_SUCCESS_RADIUS
@@ -206,25 +241,30 @@ class TrainConfig:
     (type-1: the same steps, collision rows not stored), ``terminate`` (type-0: the episode
     ends) or ``in-step`` (our first reading: the random continuation is found inside the
     colliding step, for free). docs/DESIGN.md "MDP"."""
+
+
+@dataclass
+class AlgoSettings:
+    """The off-policy algorithm: data collection, networks, optimiser and targets (IJCNN
+    2020's values)."""
+
+    name: Annotated[Algo, tyro.conf.arg(name="algo")] = "sac"
+    """Off-policy algorithm: sac or ddpg."""
+    episodes_per_epoch: int = 10
+    """Episodes collected per epoch (IJCNN 2020: 10)."""
+    updates_per_epoch: int = 64
+    """Gradient updates per epoch (IJCNN 2020: 64)."""
+    random_epochs: int = 50
+    """m: epochs of random actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
+    random_actions: RandomActions = "valid"
+    """The random phase's actions: ``valid`` (the paper, Sec. V-B: "randomly exploring the
+    environment with valid actions": uniform draws, each env's redrawn until its motion is
+    collision-free, up to 100 draws) or ``uniform`` (uniform in [-1, 1]^3, collisions
+    included; our first reading)."""
     batch_size: int = 256
     """Transitions per update (paper: 256)."""
-    demo_batch: int = 32
-    """N_D: demos per update for silp/bc (paper: 32; N_pi = batch_size - demo_batch = 224)."""
-    lambda1: float = 0.004
-    """Weight of the policy objective J (paper: 0.004)."""
-    lambda2: float = 0.03125
-    """Weight of the Q-filtered BC loss (paper: 0.03125)."""
-    q_filter: bool = True
-    """Apply the BC loss only where Q(s, a_demo) > Q(s, pi(s)) (paper Eq. 4); off, every demo
-    row is cloned (an ablation, ours)."""
-    q_filter_return: FilterReturn = "off"
-    """Left side of the Q-filter on demo rows: ``off``, the critic's Q(s, a_demo) (paper
-    Eq. 4); ``finish``, ``max(Q(s, a_demo), G)`` on the goal-completion rows, G the known
-    discounted return of the rest of the row's path into the goal (env rewards of
-    collision-checked model moves); ``all``, the same on every demo row (SILP's paths too,
-    whose edges are assumed free as in the paper). G is what the demo truly achieves from s,
-    so ``Q*(s, a_demo) >= G`` where the path is free; like self-imitation learning (Oh et al.
-    2018), which clones where the observed return beats the value estimate (ours)."""
+    buffer_size: int = 1_000_000
+    """Replay capacity (transitions); the paper's 1K x 10 x 100 fits in 1M."""
     gamma: float = 0.98
     """Discount (IJCNN 2020)."""
     n_step: int = 1
@@ -242,11 +282,11 @@ class TrainConfig:
     usual choice (Haarnoja et al. 2018b) and the default; lower asks for a narrower policy
     (about ``exp(target/3 - 1.42)`` pre-tanh std per joint), so that the deterministic
     action evaluation uses has to do what the exploration noise did (ours)."""
+    hidden: tuple[int, ...] = (512, 256, 64)
+    """Hidden layer sizes of actor and critics (IJCNN 2020)."""
     obs_norm: bool = False
     """Normalise observations by their running mean/std (HER baselines' normaliser, std floor
     0.01, no clipping; folded into the actor's first layer on export). Ours: the paper is silent."""
-    hidden: tuple[int, ...] = (512, 256, 64)
-    """Hidden layer sizes of actor and critics (IJCNN 2020)."""
     goal_delta: bool = True
     """Give actor and critics ``10 (g - ee)`` as three extra inputs (trainer/networks.py,
     GoalDelta; ours, on since 2026-12-15: SAC-SILP Task 2 went from 27 to 61 % on one
@@ -255,44 +295,46 @@ class TrainConfig:
     critic_layer_norm: bool = False
     """LayerNorm before each ReLU of the critics (ours; the paper's critics have none). The
     actor is unchanged, so exported policies keep their format."""
-    stay_fraction: float = 0.0
-    """Add the zero-action row ``(s, 0, r(s), s)`` (f_s(s, 0) = s, no collision check needed)
-    for this fraction of each episode's visited states to the replay buffer
-    (trainer/stay_rows.py; ours). 0 is off. One-step targets only (n_step 1)."""
-    update_impl: UpdateImpl = "auto"
-    """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py and
-    manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
-    applies). The same losses and gradients up to float rounding, so not part of a run's
-    identity (like ``device``)."""
-    gemm: GemmBackend = "auto"
-    """Whose BLAS multiplies the hand-written updates' float32 products (trainer/gemm.py):
-    ``torch`` (MKL in torch's x86 wheels), ``openblas`` (numpy's), or ``auto`` (openblas
-    on AMD Zen 2 when numpy carries OpenBLAS: on the Zen 2 EPYC its hidden-layer
-    products are 1.18-1.22x faster, a whole update on the paper's networks 1.05x,
-    BENCHMARKS.md; on a Zen 1 EPYC the 256 x 256 ones are ~3x slower;
-    on a Zen 3 EPYC the two are even). Float rounding differs
-    between them, so like ``update_impl`` it is not part of a run's identity; one backend
-    on one machine is deterministic."""
     matmul_precision: Precision = "fp32"
     """``fp32``, or ``bf16``: the hidden-to-hidden layers of actor and critics multiply in
     bfloat16 (trainer/networks.py, BF16Linear; weights, optimiser and every other op stay
     float32; ours). On a CPU with AVX512-BF16: 1.2-1.3x the updates/s with the paper's
     networks, a 1000-epoch run 1.16x faster (BENCHMARKS.md)."""
-    random_epochs: int = 50
-    """m: epochs of random actions before the policy acts (paper: 50 for SAC; also used for DDPG)."""
-    random_actions: RandomActions = "valid"
-    """The random phase's actions: ``valid`` (the paper, Sec. V-B: "randomly exploring the
-    environment with valid actions": uniform draws, each env's redrawn until its motion is
-    collision-free, up to 100 draws) or ``uniform`` (uniform in [-1, 1]^3, collisions
-    included; our first reading)."""
     ddpg_noise: float = 0.1
     """DDPG Gaussian action noise sigma (IJCNN 2020)."""
     ddpg_epsilon: float = 0.1
     """DDPG probability of a uniformly random action per step (IJCNN 2020 uses epsilon-random actions; value ours)."""
-    buffer_size: int = 1_000_000
-    """Replay capacity (transitions); the paper's 1K x 10 x 100 fits in 1M."""
+
+    def __post_init__(self) -> None:
+        self.hidden = tuple(int(h) for h in self.hidden)
+
+
+@dataclass
+class MethodSettings:
+    """How the learner is helped: HER relabelling, SILP's planned demos and BC loss,
+    behaviour cloning, and our additions to them."""
+
+    name: Annotated[Method, tyro.conf.arg(name="method")] = "silp"
+    """baseline (dense reward), her (hindsight relabelling), silp (planned demos + BC loss), bc (behaviour cloning)."""
+    demo_batch: int = 32
+    """N_D: demos per update for silp/bc (paper: 32; N_pi = batch_size - demo_batch = 224)."""
     demo_buffer_size: int = 200_000
     """Demo replay capacity."""
+    lambda1: float = 0.004
+    """Weight of the policy objective J (paper: 0.004)."""
+    lambda2: float = 0.03125
+    """Weight of the Q-filtered BC loss (paper: 0.03125)."""
+    q_filter: bool = True
+    """Apply the BC loss only where Q(s, a_demo) > Q(s, pi(s)) (paper Eq. 4); off, every demo
+    row is cloned (an ablation, ours)."""
+    q_filter_return: FilterReturn = "off"
+    """Left side of the Q-filter on demo rows: ``off``, the critic's Q(s, a_demo) (paper
+    Eq. 4); ``finish``, ``max(Q(s, a_demo), G)`` on the goal-completion rows, G the known
+    discounted return of the rest of the row's path into the goal (env rewards of
+    collision-checked model moves); ``all``, the same on every demo row (SILP's paths too,
+    whose edges are assumed free as in the paper). G is what the demo truly achieves from s,
+    so ``Q*(s, a_demo) >= G`` where the path is free; like self-imitation learning (Oh et al.
+    2018), which clones where the observed return beats the value estimate (ours)."""
     her_k: int = 4
     """HER: imagined goals per state (future strategy; paper: 4)."""
     silp_d: float = 0.15
@@ -301,6 +343,11 @@ class TrainConfig:
     """SILP hindsight goal when the real goal was missed: final, closest or random."""
     silp_check_edges: bool = False
     """SILP+: collision-check roadmap edges along a joint-space interpolation."""
+    silp_finish_radius: float = 0.15
+    """Goal-completion demos (ours, not the paper's; on by default,
+    REPRODUCTION.md "Deviations from the paper, and the options we measured"): from every visited state within this distance (m) of
+    the real goal, the planned, collision-checked straight joint move into it joins the
+    demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
     prm_demos: int = 0
     """PRM demos (ours, not the paper's; off by default): each training episode that misses
     its goal is also planned by the PRM baseline (``silp.prm_plan``, this many samples; from
@@ -316,25 +363,23 @@ class TrainConfig:
     (``--no-prm-demos-filter``): every PRM row is cloned, as if its known return beat every
     critic estimate (``demo_return = +inf``); the rows were stepped in the env and their path
     reaches the goal, so the filter only guards against the critic's own errors there (ours)."""
-    silp_finish_radius: float = 0.15
-    """Goal-completion demos (ours, not the paper's; on by default,
-    REPRODUCTION.md "Deviations from the paper, and the options we measured"): from every visited state within this distance (m) of
-    the real goal, the planned, collision-checked straight joint move into it joins the
-    demo buffer (silp_graph::finish_demos); 0 is off, the paper's SILP."""
+    stay_fraction: float = 0.0
+    """Add the zero-action row ``(s, 0, r(s), s)`` (f_s(s, 0) = s, no collision check needed)
+    for this fraction of each episode's visited states to the replay buffer
+    (trainer/stay_rows.py; ours). 0 is off. One-step targets only (n_step 1)."""
     bc_demos: int = 10_000
     """BC: number of demonstrations (transitions) collected from trained policies (paper: 10k)."""
     bc_policies: tuple[str, ...] = ()
     """BC: actor .safetensors files to collect demonstrations from (equal share each)."""
-    actor_ema: tuple[float, ...] = ()
-    """Rates of exponential moving averages of the actor's weights (ours; none by default):
-    after every actor step each average moves ``e <- e + rate (a - e)`` towards the actor
-    (Polyak averaging, as SAC's target critics are kept) and is evaluated beside the actor at
-    every evaluation, in the ``eval_ema<rate>/...`` columns. Training does not read them:
-    the actor, critics and ``eval/...`` columns are those of a run without them. A rate of
-    ``r`` averages over about ``1/r`` updates (0.001: 16 epochs of the paper's 64)."""
-    export_ema: bool = False
-    """Export the first :attr:`actor_ema` average as the run's policy (``actor.safetensors``
-    and ``policy.mcap``) instead of the actor itself."""
+
+    def __post_init__(self) -> None:
+        self.bc_policies = tuple(str(p) for p in self.bc_policies)
+
+
+@dataclass
+class EvalSettings:
+    """The fixed evaluation, validation and test sets, and the policies that play them."""
+
     eval_every: int = 20
     """Evaluate every this many epochs (paper logs every 20)."""
     eval_episodes: int = 100
@@ -359,6 +404,8 @@ class TrainConfig:
     recorded in ``policy.mcap`` at the end, its evaluation-set numbers in the ``select/...``
     columns. The evaluation set never takes part in the choice, so its numbers for the
     selected policy are unbiased; off, the policy is the final actor, as in the paper."""
+    validation_seed: int = 54321
+    """Seed of the validation set (must differ from :attr:`eval_seed`)."""
     select_by: SelectBy = "success"
     """What the validation set ranks candidates by (:attr:`validation_episodes`; ours):
     ``success``, the paper's success rate, or ``clean_success``, the share of episodes that
@@ -366,13 +413,6 @@ class TrainConfig:
     Policies of the early epochs reach as often as the final ones but through contacts
     (REPRODUCTION.md: 16-24 % of test episodes against 3-4 %); ``clean_success``
     prefers the ones that go around. Training is unchanged by it."""
-    snapshots: bool = False
-    """Also write every policy an evaluation runs (the actor and each :attr:`actor_ema`
-    average) to ``snapshots/e<epoch>_<policy>.safetensors`` in the run folder, in the
-    exported layout (``silp-eval --policy`` reads them): for studying model selection
-    after the run (silp-train diagnose selection-study). ~0.6 MB a policy."""
-    validation_seed: int = 54321
-    """Seed of the validation set (must differ from :attr:`eval_seed`)."""
     test_episodes: int = 0
     """Episodes of a final test set (0, the default, is off), drawn like the evaluation set
     but from :attr:`test_seed`: after the last epoch the actor, each :attr:`actor_ema`
@@ -383,45 +423,96 @@ class TrainConfig:
     measures a success rate to about ±2 points."""
     test_seed: int = 2021
     """Seed of the test set (must differ from :attr:`eval_seed` and :attr:`validation_seed`)."""
-    checkpoint_every: int = 50
-    """Write a checkpoint every this many epochs (and at the end)."""
-    out: Path = Path("runs")
-    """Parent folder of run folders."""
-    run_name: str = ""
-    """Run folder name; default task{T}_{algo}_{method}_s{seed}."""
-    device: str = "cpu"
-    """torch device: cpu, or cuda when available."""
-    threads: int = 1
-    """torch CPU threads (1 is fastest per run; run seeds in parallel)."""
-    resume: bool = False
-    """Continue from the run folder's last checkpoint."""
-    progress: bool = True
-    """Show a progress bar."""
-    mcap_episodes: int = 0
-    """After training, roll out this many evaluation episodes of the policy into policy.mcap."""
+    actor_ema: tuple[float, ...] = ()
+    """Rates of exponential moving averages of the actor's weights (ours; none by default):
+    after every actor step each average moves ``e <- e + rate (a - e)`` towards the actor
+    (Polyak averaging, as SAC's target critics are kept) and is evaluated beside the actor at
+    every evaluation, in the ``eval_ema<rate>/...`` columns. Training does not read them:
+    the actor, critics and ``eval/...`` columns are those of a run without them. A rate of
+    ``r`` averages over about ``1/r`` updates (0.001: 16 epochs of the paper's 64)."""
+    export_ema: bool = False
+    """Export the first :attr:`actor_ema` average as the run's policy (``actor.safetensors``
+    and ``policy.mcap``) instead of the actor itself."""
+    snapshots: bool = False
+    """Also write every policy an evaluation runs (the actor and each :attr:`actor_ema`
+    average) to ``snapshots/e<epoch>_<policy>.safetensors`` in the run folder, in the
+    exported layout (``silp-eval --policy`` reads them): for studying model selection
+    after the run (silp-train diagnose selection-study). ~0.6 MB a policy."""
 
     def __post_init__(self) -> None:
-        self.out = Path(self.out)
-        self.hidden = tuple(int(h) for h in self.hidden)
-        self.bc_policies = tuple(str(p) for p in self.bc_policies)
         self.actor_ema = tuple(float(r) for r in self.actor_ema)
+
+
+SECTION_TYPES: dict[str, type] = {
+    "run": RunSettings, "env": EnvSettings, "algo": AlgoSettings, "method": MethodSettings, "eval": EvalSettings,
+}
+"""The sections of a :class:`TrainConfig`, in ``--help`` order."""
+SETTINGS: dict[str, tuple[str, str]] = {
+    **{f.name: (s, f.name) for s, t in SECTION_TYPES.items() for f in dataclasses.fields(t) if f.name != "name"},
+    "algo": ("algo", "name"), "method": ("method", "name"),
+}
+"""Each setting's flat name (command line, ``config.json``) -> (section, attribute)."""
+
+
+CLI_STYLE = (tyro.conf.OmitArgPrefixes,)
+"""How ``silp-train`` parses a :class:`TrainConfig`: flat flags (``--task``, not
+``--env.task``), grouped by section in ``--help``."""
+
+
+@dataclass
+class TrainConfig:
+    """Everything a run depends on, in five sections. The command line, ``config.json`` and
+    :meth:`of` name each setting flat (``--algo``, ``"task"``, ``TrainConfig.of(seed=1)``),
+    as :data:`SETTINGS` maps them; in code they are ``cfg.algo.name``, ``cfg.env.task``, ..."""
+
+    run: RunSettings = dataclasses.field(default_factory=RunSettings)
+    """Seed, length, folders, checkpoints and compute."""
+    env: EnvSettings = dataclasses.field(default_factory=EnvSettings)
+    """The task and its MDP."""
+    algo: AlgoSettings = dataclasses.field(default_factory=AlgoSettings)
+    """SAC or DDPG and their hyperparameters."""
+    method: MethodSettings = dataclasses.field(default_factory=MethodSettings)
+    """Baseline, HER, SILP or BC, and their settings."""
+    eval: EvalSettings = dataclasses.field(default_factory=EvalSettings)
+    """Evaluation, validation and test sets."""
+
+    @classmethod
+    def of(cls, **settings: Any) -> "TrainConfig":
+        """The defaults with ``settings`` (flat names, as on the command line) applied; an
+        unknown name is a ``ConfigError``."""
+        unknown = sorted(set(settings) - set(SETTINGS))
+        if unknown:
+            raise ConfigError(f"unknown settings {', '.join(unknown)}; valid: {', '.join(sorted(SETTINGS))}")
+        parts: dict[str, dict] = {s: {} for s in SECTION_TYPES}
+        for name, value in settings.items():
+            section, attr = SETTINGS[name]
+            parts[section][attr] = value
+        return cls(**{s: SECTION_TYPES[s](**kw) for s, kw in parts.items()})
+
+    def flat(self) -> dict[str, Any]:
+        """Every setting by its flat name (the inverse of :meth:`of`)."""
+        return {name: getattr(getattr(self, section), attr) for name, (section, attr) in SETTINGS.items()}
+
+    def replace(self, **settings: Any) -> "TrainConfig":
+        """A copy with ``settings`` (flat names) changed."""
+        return TrainConfig.of(**{**self.flat(), **settings})
 
     @property
     def name(self) -> str:
-        return self.run_name or f"task{self.task}_{self.algo}_{self.method}_s{self.seed}"
+        return self.run.run_name or f"task{self.env.task}_{self.algo.name}_{self.method.name}_s{self.run.seed}"
 
     @property
     def env_task(self) -> int | str:
-        """The ``task`` argument of ``silp.Env`` / ``VecEnv`` for :attr:`task` and
-        :attr:`obstacle_region`."""
-        return f"task{self.task}-wide" if self.obstacle_region == "wide" else self.task
+        """The ``task`` argument of ``silp.Env`` / ``VecEnv`` for ``env.task`` and
+        ``env.obstacle_region``."""
+        return f"task{self.env.task}-wide" if self.env.obstacle_region == "wide" else self.env.task
 
     def env_config(self, success_radius: float | None = None) -> silp.EnvConfig:
         """The settings of every env of the run (training, evaluation, demos, MCAP), with the
-        goal ball ``success_radius`` (default :attr:`success_radius`, the training ball)."""
+        goal ball ``success_radius`` (default ``env.success_radius``, the training ball)."""
         return silp.EnvConfig(
-            self.env_task, max_steps=self.max_steps, success_radius=self.success_radius if success_radius is None else success_radius,
-            workspace_exit=self.workspace_exit, collision_handling=self.collision_handling,
+            self.env_task, max_steps=self.env.max_steps, success_radius=self.env.success_radius if success_radius is None else success_radius,
+            workspace_exit=self.env.workspace_exit, collision_handling=self.env.collision_handling,
         )
 
     def eval_env_config(self) -> silp.EnvConfig:
@@ -430,131 +521,132 @@ class TrainConfig:
 
     @property
     def eval_radius(self) -> float:
-        """The goal radius evaluation uses (:attr:`eval_success_radius`, else :attr:`success_radius`)."""
-        return self.success_radius if self.eval_success_radius is None else self.eval_success_radius
+        """The goal radius evaluation uses (``eval.eval_success_radius``, else ``env.success_radius``)."""
+        return self.env.success_radius if self.eval.eval_success_radius is None else self.eval.eval_success_radius
 
     @property
     def manual_update(self) -> bool:
-        """Whether updates use the hand-written gradients (:attr:`update_impl`)."""
-        return self.update_impl == "manual" or (self.update_impl == "auto" and manual_supported(self))
+        """Whether updates use the hand-written gradients (``run.update_impl``)."""
+        return self.run.update_impl == "manual" or (self.run.update_impl == "auto" and manual_supported(self))
 
     @property
     def run_dir(self) -> Path:
-        return self.out / self.name
+        return self.run.out / self.name
 
     def _validate_sizes(self) -> None:
+        flat = self.flat()
         for name, (lo, hi) in INT_BOUNDS.items():
-            v = getattr(self, name)
+            v = flat[name]
             if isinstance(v, int) and not isinstance(v, bool) and not lo <= v <= hi:
                 raise ConfigError(f"{name} must be an integer in {lo}..{hi}, got {v}")
-        if len(self.hidden) > 64 or any(not isinstance(h, int) or h > 65536 for h in self.hidden):
-            raise ConfigError(f"hidden may have at most 64 layers of at most 65536 units, got {list(self.hidden)}")
-        episodes = max(self.episodes_per_epoch, self.eval_episodes, self.validation_episodes, self.test_episodes)
-        if episodes * (self.max_steps + 1) > MAX_ROWS:
+        if len(self.algo.hidden) > 64 or any(not isinstance(h, int) or h > 65536 for h in self.algo.hidden):
+            raise ConfigError(f"hidden may have at most 64 layers of at most 65536 units, got {list(self.algo.hidden)}")
+        episodes = max(self.algo.episodes_per_epoch, self.eval.eval_episodes, self.eval.validation_episodes, self.eval.test_episodes)
+        if episodes * (self.env.max_steps + 1) > MAX_ROWS:
             raise ConfigError(
-                f"{episodes} episodes of max_steps {self.max_steps} hold more than MAX_ROWS ({MAX_ROWS}) states in one rollout"
+                f"{episodes} episodes of max_steps {self.env.max_steps} hold more than MAX_ROWS ({MAX_ROWS}) states in one rollout"
             )
 
     def validate(self) -> None:
         """Raises ConfigError naming the field and the valid values."""
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
+        flat = self.flat()
+        for name, v in flat.items():
             if isinstance(v, float) and not math.isfinite(v):
-                raise ConfigError(f"{f.name} must be finite, got {v}")
-        if self.algo not in ALGOS:
-            raise ConfigError(f"unknown algo {self.algo!r}; valid: {', '.join(ALGOS)}")
-        if self.method not in METHODS:
-            raise ConfigError(f"unknown method {self.method!r}; valid: {', '.join(METHODS)}")
-        if self.task not in (1, 2, 3):
-            raise ConfigError(f"unknown task {self.task!r}; valid: 1, 2, 3")
-        if self.silp_strategy not in HINDSIGHT:
-            raise ConfigError(f"unknown silp_strategy {self.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
-        if self.q_filter_return not in FILTER_RETURNS:
-            raise ConfigError(f"unknown q_filter_return {self.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
-        if self.workspace_exit not in WORKSPACE_EXITS:
-            raise ConfigError(f"unknown workspace_exit {self.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
-        if self.collision_handling not in COLLISION_HANDLINGS:
-            raise ConfigError(f"unknown collision_handling {self.collision_handling!r}; valid: {', '.join(COLLISION_HANDLINGS)}")
-        if self.run_name and (Path(self.run_name).name != self.run_name or self.run_name in (".", "..")):
-            raise ConfigError(f"run_name must be a plain folder name inside --out, got {self.run_name!r}")
-        if self.random_actions not in RANDOM_ACTIONS:
-            raise ConfigError(f"unknown random_actions {self.random_actions!r}; valid: {', '.join(RANDOM_ACTIONS)}")
-        if self.obstacle_region not in OBSTACLE_REGIONS:
-            raise ConfigError(f"unknown obstacle_region {self.obstacle_region!r}; valid: {', '.join(OBSTACLE_REGIONS)}")
-        if self.obstacle_region == "wide" and self.task == 1:
+                raise ConfigError(f"{name} must be finite, got {v}")
+        if self.algo.name not in ALGOS:
+            raise ConfigError(f"unknown algo {self.algo.name!r}; valid: {', '.join(ALGOS)}")
+        if self.method.name not in METHODS:
+            raise ConfigError(f"unknown method {self.method.name!r}; valid: {', '.join(METHODS)}")
+        if self.env.task not in (1, 2, 3):
+            raise ConfigError(f"unknown task {self.env.task!r}; valid: 1, 2, 3")
+        if self.method.silp_strategy not in HINDSIGHT:
+            raise ConfigError(f"unknown silp_strategy {self.method.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
+        if self.method.q_filter_return not in FILTER_RETURNS:
+            raise ConfigError(f"unknown q_filter_return {self.method.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
+        if self.env.workspace_exit not in WORKSPACE_EXITS:
+            raise ConfigError(f"unknown workspace_exit {self.env.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
+        if self.env.collision_handling not in COLLISION_HANDLINGS:
+            raise ConfigError(f"unknown collision_handling {self.env.collision_handling!r}; valid: {', '.join(COLLISION_HANDLINGS)}")
+        if self.run.run_name and (Path(self.run.run_name).name != self.run.run_name or self.run.run_name in (".", "..")):
+            raise ConfigError(f"run_name must be a plain folder name inside --out, got {self.run.run_name!r}")
+        if self.algo.random_actions not in RANDOM_ACTIONS:
+            raise ConfigError(f"unknown random_actions {self.algo.random_actions!r}; valid: {', '.join(RANDOM_ACTIONS)}")
+        if self.env.obstacle_region not in OBSTACLE_REGIONS:
+            raise ConfigError(f"unknown obstacle_region {self.env.obstacle_region!r}; valid: {', '.join(OBSTACLE_REGIONS)}")
+        if self.env.obstacle_region == "wide" and self.env.task == 1:
             raise ConfigError("obstacle_region wide is a variant of Tasks 2 and 3; Task 1 has its own obstacle region")
-        if self.update_impl not in UPDATE_IMPLS:
-            raise ConfigError(f"unknown update_impl {self.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
-        if self.update_impl == "manual" and not manual_supported(self):
+        if self.run.update_impl not in UPDATE_IMPLS:
+            raise ConfigError(f"unknown update_impl {self.run.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
+        if self.run.update_impl == "manual" and not manual_supported(self):
             raise ConfigError("update_impl manual covers plain critics only (no critic_layer_norm)")
-        if self.gemm not in GEMM_BACKENDS:
-            raise ConfigError(f"unknown gemm {self.gemm!r}; valid: {', '.join(GEMM_BACKENDS)}")
-        if self.matmul_precision not in PRECISIONS:
-            raise ConfigError(f"unknown matmul_precision {self.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
-        if not self.hidden or any(int(h) < 1 for h in self.hidden):
-            raise ConfigError(f"hidden needs at least one layer, each of at least 1 unit, got {list(self.hidden)}")
+        if self.run.gemm not in GEMM_BACKENDS:
+            raise ConfigError(f"unknown gemm {self.run.gemm!r}; valid: {', '.join(GEMM_BACKENDS)}")
+        if self.algo.matmul_precision not in PRECISIONS:
+            raise ConfigError(f"unknown matmul_precision {self.algo.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
+        if not self.algo.hidden or any(int(h) < 1 for h in self.algo.hidden):
+            raise ConfigError(f"hidden needs at least one layer, each of at least 1 unit, got {list(self.algo.hidden)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every",
                   "buffer_size", "demo_buffer_size", "threads"):
-            if getattr(self, f) < 1:
-                raise ConfigError(f"{f} must be at least 1, got {getattr(self, f)}")
+            if flat[f] < 1:
+                raise ConfigError(f"{f} must be at least 1, got {flat[f]}")
         for f in ("success_radius", "eval_success_radius"):
-            v = getattr(self, f)
+            v = flat[f]
             if v is not None and not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"{f} must be a finite radius > 0 (metres), got {v}")
-        if self.prm_demos < 0:
-            raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.prm_demos}")
-        if self.prm_demos_from not in PRM_STARTS:
-            raise ConfigError(f"unknown prm_demos_from {self.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
-        if not self.prm_demos_filter and not self.prm_demos:
+        if self.method.prm_demos < 0:
+            raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.method.prm_demos}")
+        if self.method.prm_demos_from not in PRM_STARTS:
+            raise ConfigError(f"unknown prm_demos_from {self.method.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
+        if not self.method.prm_demos_filter and not self.method.prm_demos:
             raise ConfigError("prm_demos_filter off (--no-prm-demos-filter) needs PRM demos: set --prm-demos N (samples)")
-        if self.prm_demos and self.method != "silp":
-            raise ConfigError(f"prm_demos fills the SILP demo buffer; it needs method silp, not {self.method!r}")
-        if not (math.isfinite(self.silp_finish_radius) and self.silp_finish_radius >= 0):
-            raise ConfigError(f"silp_finish_radius must be finite and >= 0 (0 is off), got {self.silp_finish_radius}")
-        if self.updates_per_epoch < 0 or self.random_epochs < 0:
+        if self.method.prm_demos and self.method.name != "silp":
+            raise ConfigError(f"prm_demos fills the SILP demo buffer; it needs method silp, not {self.method.name!r}")
+        if not (math.isfinite(self.method.silp_finish_radius) and self.method.silp_finish_radius >= 0):
+            raise ConfigError(f"silp_finish_radius must be finite and >= 0 (0 is off), got {self.method.silp_finish_radius}")
+        if self.algo.updates_per_epoch < 0 or self.algo.random_epochs < 0:
             raise ConfigError("updates_per_epoch and random_epochs must be >= 0")
-        if self.method in ("silp", "bc") and not 0 < self.demo_batch < self.batch_size:
-            raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.demo_batch}")
-        if self.method == "bc" and not self.bc_policies:
+        if self.method.name in ("silp", "bc") and not 0 < self.method.demo_batch < self.algo.batch_size:
+            raise ConfigError(f"demo_batch must be in (0, batch_size), got {self.method.demo_batch}")
+        if self.method.name == "bc" and not self.method.bc_policies:
             raise ConfigError("method bc needs --bc-policies (actor .safetensors files of trained runs)")
-        if not (math.isfinite(self.stay_fraction) and 0 <= self.stay_fraction <= 1):
-            raise ConfigError(f"stay_fraction must be in [0, 1], got {self.stay_fraction}")
-        if self.stay_fraction > 0 and self.n_step > 1:
+        if not (math.isfinite(self.method.stay_fraction) and 0 <= self.method.stay_fraction <= 1):
+            raise ConfigError(f"stay_fraction must be in [0, 1], got {self.method.stay_fraction}")
+        if self.method.stay_fraction > 0 and self.algo.n_step > 1:
             raise ConfigError("stay_fraction > 0 needs one-step targets (n_step 1): its rows are not consecutive")
-        if self.collision_handling == "skip" and self.n_step > 1:
+        if self.env.collision_handling == "skip" and self.algo.n_step > 1:
             raise ConfigError("collision_handling skip leaves gaps in the stored episodes; it needs one-step targets (n_step 1)")
-        if self.n_step < 1:
-            raise ConfigError(f"n_step must be at least 1, got {self.n_step}")
-        if self.n_step > 1 and self.method == "her":
+        if self.algo.n_step < 1:
+            raise ConfigError(f"n_step must be at least 1, got {self.algo.n_step}")
+        if self.algo.n_step > 1 and self.method.name == "her":
             raise ConfigError("n_step > 1 does not combine with method her (relabelled rewards are one-step)")
-        if self.goal_delta and self.obs_norm:
+        if self.algo.goal_delta and self.algo.obs_norm:
             raise ConfigError("goal_delta (on by default) computes g - ee on raw observations; pass --no-goal-delta with --obs-norm")
-        if not 0 < self.gamma < 1 or not 0 < self.tau <= 1:
+        if not 0 < self.algo.gamma < 1 or not 0 < self.algo.tau <= 1:
             raise ConfigError("gamma must be in (0, 1) and tau in (0, 1]")
-        bad_rates = [r for r in self.actor_ema if not 0 < r <= 1]  # NaN fails the test too
-        if bad_rates or len(set(self.actor_ema)) != len(self.actor_ema):
-            raise ConfigError(f"actor_ema rates must be distinct and in (0, 1], got {list(self.actor_ema)}")
-        if self.validation_episodes < 0:
-            raise ConfigError(f"validation_episodes must be >= 0 (0 is off), got {self.validation_episodes}")
-        if self.select_by not in SELECT_BY:
-            raise ConfigError(f"unknown select_by {self.select_by!r}; valid: {', '.join(SELECT_BY)}")
-        if self.select_by != "success" and not self.validation_episodes:
+        bad_rates = [r for r in self.eval.actor_ema if not 0 < r <= 1]  # NaN fails the test too
+        if bad_rates or len(set(self.eval.actor_ema)) != len(self.eval.actor_ema):
+            raise ConfigError(f"actor_ema rates must be distinct and in (0, 1], got {list(self.eval.actor_ema)}")
+        if self.eval.validation_episodes < 0:
+            raise ConfigError(f"validation_episodes must be >= 0 (0 is off), got {self.eval.validation_episodes}")
+        if self.eval.select_by not in SELECT_BY:
+            raise ConfigError(f"unknown select_by {self.eval.select_by!r}; valid: {', '.join(SELECT_BY)}")
+        if self.eval.select_by != "success" and not self.eval.validation_episodes:
             raise ConfigError("select_by ranks the candidates on the validation set; pass --validation-episodes N")
-        if self.validation_episodes and self.validation_seed == self.eval_seed:
+        if self.eval.validation_episodes and self.eval.validation_seed == self.eval.eval_seed:
             raise ConfigError("validation_seed must differ from eval_seed: the evaluation set must not choose the policy")
-        if self.test_episodes < 0:
-            raise ConfigError(f"test_episodes must be >= 0 (0 is off), got {self.test_episodes}")
-        if self.test_episodes and (self.test_seed == self.eval_seed or (self.validation_episodes and self.test_seed == self.validation_seed)):
+        if self.eval.test_episodes < 0:
+            raise ConfigError(f"test_episodes must be >= 0 (0 is off), got {self.eval.test_episodes}")
+        if self.eval.test_episodes and (self.eval.test_seed == self.eval.eval_seed or (self.eval.validation_episodes and self.eval.test_seed == self.eval.validation_seed)):
             raise ConfigError("test_seed must differ from eval_seed and validation_seed: the test set is a sample of its own")
-        if self.validation_episodes and self.export_ema:
+        if self.eval.validation_episodes and self.eval.export_ema:
             raise ConfigError("export_ema and validation_episodes both choose the exported policy; pass one of them")
-        if self.export_ema and not self.actor_ema:
+        if self.eval.export_ema and not self.eval.actor_ema:
             raise ConfigError("export_ema exports the first actor_ema average; pass --actor-ema RATE [RATE ...]")
         self._validate_sizes()
 
     def to_json(self) -> str:
-        d = dataclasses.asdict(self)
-        d["out"] = str(self.out)
+        d = self.flat()
+        d["out"] = str(self.run.out)
         return json.dumps(d, indent=2, sort_keys=True)
 
     @staticmethod
@@ -574,14 +666,15 @@ class TrainConfig:
                 "check out the commit in the run's environment.json to rerun it"
             )
         d = with_legacy(loaded)
-        known = {f.name for f in dataclasses.fields(TrainConfig)}
+        known = set(SETTINGS)
         unknown = sorted(set(d) - known)
         if unknown:
             raise ConfigError(f"config has settings this trainer does not know: {', '.join(unknown)} (written by another version?)")
-        hints = typing.get_type_hints(TrainConfig)
+        hints = {s: typing.get_type_hints(t) for s, t in SECTION_TYPES.items()}
         for name, value in d.items():
-            d[name] = _from_json_value(name, value, hints[name])
-        cfg = TrainConfig(**d)
+            section, attr = SETTINGS[name]
+            d[name] = _from_json_value(name, value, hints[section][attr])
+        cfg = TrainConfig.of(**d)
         cfg.validate()
         return cfg
 

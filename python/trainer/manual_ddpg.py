@@ -39,7 +39,7 @@ class ManualDDPG:
         self.critic = linears(agent.critics[0].q)
         self.target = linears(agent.critics_target[0].q)
         self.pre = agent.actor.pre  # the critics' pre is the same map (GoalDelta or identity)
-        self.gemm = Gemm(agent.cfg.gemm, agent.cfg.threads)
+        self.gemm = Gemm(agent.cfg.run.gemm, agent.cfg.run.threads)
 
     def q(self, layers: list, x: torch.Tensor, act: torch.Tensor, tape: Tape | None = None) -> torch.Tensor:
         return forward(layers, torch.cat([x, act], -1), relu_last=False, tape=tape, gemm=self.gemm).squeeze(-1)
@@ -55,7 +55,7 @@ class ManualDDPG:
         # TD target (Agent.td_target)
         g = self.gemm
         a2 = torch.tanh(g.linear(forward(self.target_body, x2, relu_last=True, gemm=g), actor_t.mu.weight, actor_t.mu.bias))
-        y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * self.q(self.target, x2, a2)
+        y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * self.q(self.target, x2, a2)
 
         # critic: mean((Q - y)^2)
         tape = Tape()
@@ -75,17 +75,17 @@ class ManualDDPG:
             q, qd = torch.split(self.q(self.critic, torch.cat([x, obs_d]), torch.cat([a, act_d]), ctape), [n, n_demo])
         else:
             q = self.q(self.critic, x, a, ctape)
-        w = cfg.lambda1 if n_demo > 0 else 1.0 / n
+        w = cfg.method.lambda1 if n_demo > 0 else 1.0 / n
         g_mu_bc = None
         if n_demo > 0:
-            if cfg.q_filter:
+            if cfg.method.q_filter:
                 q_filter = (torch.maximum(qd, b.demo_return[-n_demo:]) > q[-n_demo:]).float()
             else:
                 q_filter = torch.ones(n_demo, device=x.device)
             diff = pi_d - act_d
             bc = (q_filter * (diff * diff).sum(-1)).sum()
-            actor_loss = cfg.lambda1 * (-q).sum() + cfg.lambda2 * bc
-            g_mu_bc = (cfg.lambda2 * 2.0) * q_filter.unsqueeze(-1) * diff * (1.0 - pi_d * pi_d)
+            actor_loss = cfg.method.lambda1 * (-q).sum() + cfg.method.lambda2 * bc
+            g_mu_bc = (cfg.method.lambda2 * 2.0) * q_filter.unsqueeze(-1) * diff * (1.0 - pi_d * pi_d)
             metrics["losses/bc"] = bc.item()
             metrics["charts/q_filter_rate"] = q_filter.mean().item()
         else:

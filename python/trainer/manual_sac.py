@@ -234,14 +234,14 @@ class ManualSAC:
     and steps the agent's own optimisers, so checkpoints and exports are unchanged."""
 
     def __init__(self, agent: "Agent") -> None:
-        if not manual_supported(agent.cfg) or agent.cfg.algo != "sac":
+        if not manual_supported(agent.cfg) or agent.cfg.algo.name != "sac":
             raise ValueError("manual SAC update: this configuration needs the autograd update")
         self.agent = agent
         self.actor_body = linears(agent.actor.body)
         self.critics = [linears(c.q) for c in agent.critics]
         self.targets = [linears(c.q) for c in agent.critics_target]
         self.pre = agent.actor.pre  # the critics' pre is the same map (GoalDelta or identity)
-        self.gemm = Gemm(agent.cfg.gemm, agent.cfg.threads)
+        self.gemm = Gemm(agent.cfg.run.gemm, agent.cfg.run.threads)
 
     def q(self, nets: list[list[nn.Linear]], x: torch.Tensor, act: torch.Tensor, tapes: list[Tape] | None = None) -> list[torch.Tensor]:
         inp = torch.cat([x, act], -1)
@@ -277,7 +277,7 @@ class ManualSAC:
 
         # TD target (Agent.td_target)
         t1, t2 = self.q(self.targets, x2, a2)
-        y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(t1, t2) - alpha * logp2)
+        y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * (torch.min(t1, t2) - alpha * logp2)
 
         # critics: sum over the two of mean((Q - y)^2)
         tapes = [Tape(), Tape()]
@@ -302,18 +302,18 @@ class ManualSAC:
         else:
             q1, q2 = self.q(self.critics, x, a, ctapes)
         j = alpha * logp - torch.min(q1, q2)
-        w = cfg.lambda1 if n_demo > 0 else 1.0 / n
+        w = cfg.method.lambda1 if n_demo > 0 else 1.0 / n
         g_mu_bc = None
         if n_demo > 0:
-            if cfg.q_filter:
+            if cfg.method.q_filter:
                 q_demo = torch.maximum(torch.min(qd1, qd2), b.demo_return[-n_demo:])
                 q_filter = (q_demo > torch.min(qp1, qp2)).float()
             else:
                 q_filter = torch.ones(n_demo, device=x.device)
             diff = pi_d - act_d
             bc = (q_filter * (diff * diff).sum(-1)).sum()
-            actor_loss = cfg.lambda1 * j.sum() + cfg.lambda2 * bc
-            g_mu_bc = (cfg.lambda2 * 2.0) * q_filter.unsqueeze(-1) * diff * (1.0 - pi_d * pi_d)
+            actor_loss = cfg.method.lambda1 * j.sum() + cfg.method.lambda2 * bc
+            g_mu_bc = (cfg.method.lambda2 * 2.0) * q_filter.unsqueeze(-1) * diff * (1.0 - pi_d * pi_d)
             metrics["losses/bc"] = bc.item()
             metrics["charts/q_filter_rate"] = q_filter.mean().item()
         else:

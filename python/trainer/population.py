@@ -58,12 +58,12 @@ METRICS = ("losses/critic", "losses/actor", "losses/alpha", "charts/alpha")
 def unsupported(cfg: TrainConfig) -> list[str]:
     """What in ``cfg`` a population update does not implement (empty when it is covered)."""
     checks = {
-        f"algo {cfg.algo}": cfg.algo != "sac",
-        f"method {cfg.method} (demonstrations)": cfg.method not in ("baseline", "her"),
+        f"algo {cfg.algo.name}": cfg.algo.name != "sac",
+        f"method {cfg.method.name} (demonstrations)": cfg.method.name not in ("baseline", "her"),
         "critic_layer_norm": not manual_supported(cfg),
-        f"matmul_precision {cfg.matmul_precision}": cfg.matmul_precision != "fp32",
-        "obs_norm": cfg.obs_norm,
-        "actor_ema": bool(cfg.actor_ema),
+        f"matmul_precision {cfg.algo.matmul_precision}": cfg.algo.matmul_precision != "fp32",
+        "obs_norm": cfg.algo.obs_norm,
+        "actor_ema": bool(cfg.eval.actor_ema),
     }
     return [name for name, bad in checks.items() if bad]
 
@@ -145,22 +145,22 @@ class PopulationSAC:
         self.actor, self.critics, self.critics_target = params["actor"], params["critics"], params["critics_target"]
         self.log_alpha = params["log_alpha"][0]
         self.optimisers = {
-            "actor": torch.optim.Adam(self.actor, lr=self.cfg.actor_lr, fused=True),
-            "critics": torch.optim.Adam(self.critics, lr=self.cfg.critic_lr, fused=True),
-            "log_alpha": torch.optim.Adam([self.log_alpha], lr=self.cfg.alpha_lr),
+            "actor": torch.optim.Adam(self.actor, lr=self.cfg.algo.actor_lr, fused=True),
+            "critics": torch.optim.Adam(self.critics, lr=self.cfg.algo.critic_lr, fused=True),
+            "log_alpha": torch.optim.Adam([self.log_alpha], lr=self.cfg.algo.alpha_lr),
         }
         for name, opt in self.optimisers.items():
             for p, st in zip(params[name], adam_states[name]):
                 if st is not None:
                     opt.state[p] = st
-        self.target_entropy = float(self.cfg.target_entropy)
-        self.pre = GoalDelta() if self.cfg.goal_delta else nn.Identity()
+        self.target_entropy = float(self.cfg.algo.target_entropy)
+        self.pre = GoalDelta() if self.cfg.algo.goal_delta else nn.Identity()
         self.generators = [torch.Generator(self.device).manual_seed(int(s)) for s in seeds]
 
     @classmethod
     def from_agents(cls, agents: Sequence[Agent], seeds: Sequence[int] | None = None) -> "PopulationSAC":
         """A population holding copies of the agents' networks, temperatures and optimiser
-        states; run i's noise generator is seeded ``seeds[i]`` (default: its ``cfg.seed``).
+        states; run i's noise generator is seeded ``seeds[i]`` (default: its ``cfg.run.seed``).
 
         Raises:
             ValueError: a configuration the population does not implement, runs whose
@@ -176,7 +176,7 @@ class PopulationSAC:
             raise ValueError("the runs of a population may differ only in their seed")
         if any(a.device != agents[0].device for a in agents):
             raise ValueError("the runs of a population must be on one device")
-        seeds = [c.seed for c in cfgs] if seeds is None else list(seeds)
+        seeds = [c.run.seed for c in cfgs] if seeds is None else list(seeds)
         if len(seeds) != len(agents):
             raise ValueError(f"{len(agents)} agents need {len(agents)} seeds, got {len(seeds)}")
         per_run = [run_tensors(a) for a in agents]
@@ -262,7 +262,7 @@ class PopulationSAC:
         with torch.no_grad():
             a2, logp2 = self.sample(x2, eps_next)
             q_next = self.q(self.critics_target, x2, a2)
-            y = b.rew + torch.pow(cfg.gamma, b.steps) * (1.0 - b.done) * (torch.min(q_next[:, 0], q_next[:, 1]) - alpha * logp2)
+            y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * (torch.min(q_next[:, 0], q_next[:, 1]) - alpha * logp2)
         per_critic = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1)
         critic_loss = per_critic[:, 0] + per_critic[:, 1]
         self.step("critics", critic_loss)
@@ -274,7 +274,7 @@ class PopulationSAC:
 
         alpha_loss = -(self.log_alpha[:, 0] * (logp.detach() + self.target_entropy)).mean(-1)
         self.step("log_alpha", alpha_loss)
-        polyak(self.critics_target, self.critics, cfg.tau)
+        polyak(self.critics_target, self.critics, cfg.algo.tau)
         values = torch.stack([critic_loss, actor_loss, alpha_loss, alpha[:, 0]]).detach().cpu().numpy()
         return dict(zip(METRICS, values))
 

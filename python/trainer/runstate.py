@@ -2,10 +2,10 @@
 
 A run is **finished** for a configuration ``cfg`` when its ``config.json`` has the same
 identity (:meth:`TrainConfig.identity`) and the same ``epochs``, the last row of
-``metrics.csv`` is epoch ``cfg.epochs`` (the trainer always evaluates the final epoch), and
+``metrics.csv`` is epoch ``cfg.run.epochs`` (the trainer always evaluates the final epoch), and
 ``actor.safetensors`` was exported at that epoch (its metadata). It is **resumable** when it
 is not finished but has a ``checkpoint.pt`` from the same identity, trained to fewer epochs.
-Anything else already in the folder under another identity, or trained past ``cfg.epochs``,
+Anything else already in the folder under another identity, or trained past ``cfg.run.epochs``,
 is a **conflict**: the sweep never overwrites it.
 """
 
@@ -86,8 +86,8 @@ def run_state(cfg: TrainConfig) -> RunState:
         return RunState(CONFLICT, f"{d} holds a run of another configuration (differs in: {', '.join(diff)}); remove it or use another --out")
     epoch = last_epoch(d / "metrics.csv")
     actor = actor_epoch(d / "actor.safetensors") or 0
-    if max(epoch, actor) > cfg.epochs:
-        return RunState(CONFLICT, f"{d} was trained to epoch {max(epoch, actor)}, past this sweep's --epochs {cfg.epochs}", epoch)
-    if have.epochs == cfg.epochs and epoch == cfg.epochs and actor == cfg.epochs:
+    if max(epoch, actor) > cfg.run.epochs:
+        return RunState(CONFLICT, f"{d} was trained to epoch {max(epoch, actor)}, past this sweep's --epochs {cfg.run.epochs}", epoch)
+    if have.run.epochs == cfg.run.epochs and epoch == cfg.run.epochs and actor == cfg.run.epochs:
         return RunState(FINISHED, f"epoch {epoch}", epoch)
     return RunState(RESUME if ckpt else START, f"epoch {epoch}", epoch)

@@ -20,7 +20,6 @@ Contract:
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import fcntl
 import json
 import os
@@ -31,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from trainer.backends import BACKENDS, BackendError, LocalBackend, RayBackend, RunResult, RunSpec, now
-from trainer.config import ALGOS, METHODS, ConfigError, TrainConfig, preset_config, split_preset
+from trainer.config import ALGOS, CLI_STYLE, METHODS, ConfigError, TrainConfig, preset_config, split_preset
 from trainer.runstate import CONFLICT, FINISHED, RESUME, last_row, run_state
 
 TASKS = (1, 2, 3)
@@ -87,11 +86,11 @@ class Run:
 
     def record(self) -> dict:
         c = self.cfg
-        rec = {"name": self.name, "task": c.task, "algo": c.algo, "method": c.method, "seed": c.seed, "state": self.state,
-               "action": self.action, "epochs": c.epochs, "log": self.log, "started": self.started, "ended": self.ended,
+        rec = {"name": self.name, "task": c.env.task, "algo": c.algo.name, "method": c.method.name, "seed": c.run.seed, "state": self.state,
+               "action": self.action, "epochs": c.run.epochs, "log": self.log, "started": self.started, "ended": self.ended,
                "wall_s": round(self.wall_s, 2), "host": self.host, "error": self.error}
-        if c.method == "bc":
-            rec["bc_policies"] = list(c.bc_policies)
+        if c.method.name == "bc":
+            rec["bc_policies"] = list(c.method.bc_policies)
         rec.update(final_metrics(c.run_dir) if self.ended_ok else {})
         return rec
 
@@ -109,11 +108,11 @@ def plan(tasks: list[int], algos: list[str], methods: list[str], seeds: list[int
     runs = []
     for seed in seeds:
         for task in tasks:
-            group = [Run(dataclasses.replace(base, task=task, algo=a, method=m, seed=seed)) for a in algos for m in methods if m != "bc"]
+            group = [Run(base.replace(task=task, algo=a, method=m, seed=seed)) for a in algos for m in methods if m != "bc"]
             runs += group
             if "bc" in methods:
                 deps = tuple(r.name for r in group)
-                runs.append(Run(dataclasses.replace(base, task=task, algo=BC_ALGO, method="bc", seed=seed, bc_policies=()), deps))
+                runs.append(Run(base.replace(task=task, algo=BC_ALGO, method="bc", seed=seed, bc_policies=()), deps))
     return runs
 
 
@@ -122,7 +121,7 @@ def bc_sources(run: Run, algos: list[str]) -> list[str]:
     out = []
     for a in algos:
         for m in BC_SOURCES:
-            cfg = dataclasses.replace(run.cfg, algo=a, method=m, bc_policies=())
+            cfg = run.cfg.replace(algo=a, method=m, bc_policies=())
             if run_state(cfg).kind == FINISHED and final_metrics(cfg.run_dir).get("success_rate", 0.0) > 0.0:
                 out.append(str(cfg.run_dir / "actor.safetensors"))
     return out
@@ -160,25 +159,25 @@ class Sweep:
     # ---- one run --------------------------------------------------------------------------
     def spec(self, r: Run, resume: bool) -> RunSpec:
         c = r.cfg
-        args = [*self.overrides, "--task", str(c.task), "--algo", c.algo, "--method", c.method, "--seed", str(c.seed),
+        args = [*self.overrides, "--task", str(c.env.task), "--algo", c.algo.name, "--method", c.method.name, "--seed", str(c.run.seed),
                 "--out", str(self.out), "--no-progress"]
-        if c.bc_policies:
-            args += ["--bc-policies", *c.bc_policies]
+        if c.method.bc_policies:
+            args += ["--bc-policies", *c.method.bc_policies]
         if resume:
             args.append("--resume")
         return RunSpec(r.name, tuple(args), str(self.out / "logs" / f"{r.name}.log"))
 
     def prepare(self, r: Run) -> RunSpec | None:
         """Decides what to do with ``r``; returns the spec to submit, or None if it ended here."""
-        if r.cfg.method == "bc":
+        if r.cfg.method.name == "bc":
             failed_deps = [d for d in r.deps if not self.by_name[d].ended_ok]
             src = bc_sources(r, self.algos)
             if not src:
                 why = f" ({', '.join(failed_deps)} did not finish)" if failed_deps else ""
-                r.state, r.error = "blocked", f"no finished baseline/her/silp policy of task {r.cfg.task} seed {r.cfg.seed} with success > 0 to collect demos from{why}"
+                r.state, r.error = "blocked", f"no finished baseline/her/silp policy of task {r.cfg.env.task} seed {r.cfg.run.seed} with success > 0 to collect demos from{why}"
                 self.line(r, f"blocked: {r.error}")
                 return None
-            r.cfg = dataclasses.replace(r.cfg, bc_policies=tuple(src))
+            r.cfg = r.cfg.replace(bc_policies=tuple(src))
         st = run_state(r.cfg)
         if st.kind == FINISHED:
             r.state = "skipped"
@@ -314,7 +313,7 @@ def base_config(overrides: list[str]) -> TrainConfig:
 
     preset, overrides = split_preset(overrides)
     default = preset_config(preset) if preset else None
-    return tyro.cli(TrainConfig, args=overrides, default=default, prog="silp-train")  # its --help lists these settings
+    return tyro.cli(TrainConfig, args=overrides, default=default, prog="silp-train", config=CLI_STYLE)  # its --help lists these settings
 
 
 def main(argv: list[str]) -> int:
@@ -332,10 +331,10 @@ def main(argv: list[str]) -> int:
             raise SweepError("--jobs must be at least 1")
         base = base_config(overrides)
         out = args.out.resolve()
-        base = dataclasses.replace(base, out=out, run_name="", resume=False, progress=False)
+        base = base.replace(out=out, run_name="", resume=False, progress=False)
         runs = plan(tasks, algos, methods, list(range(args.first_seed, args.first_seed + args.seeds)), base)
         for r in runs:  # bc's policies are only known once its sources have finished
-            dataclasses.replace(r.cfg, bc_policies=("(its sources)",)).validate()
+            r.cfg.replace(bc_policies=("(its sources)",)).validate()
         out.mkdir(parents=True, exist_ok=True)
         fd = lock(out)
     except (SweepError, ConfigError) as e:

@@ -64,25 +64,25 @@ def random_valid_actions(venv: silp.VecEnv, rng: np.random.Generator) -> np.ndar
 
 
 class Trainer:
-    """Holds one run's state; ``run()`` trains to ``cfg.epochs`` and writes the outputs."""
+    """Holds one run's state; ``run()`` trains to ``cfg.run.epochs`` and writes the outputs."""
 
     def __init__(self, cfg: TrainConfig) -> None:
         cfg.validate()
         self.cfg = cfg
-        torch.set_num_threads(cfg.threads)
-        if cfg.device.startswith("cuda") and not torch.cuda.is_available():
-            raise ConfigError(f"device {cfg.device!r} requested but CUDA is not available on this machine")
-        self.device = torch.device(cfg.device)
-        torch.manual_seed(cfg.seed)
-        self.rng = np.random.default_rng(cfg.seed)
+        torch.set_num_threads(cfg.run.threads)
+        if cfg.run.device.startswith("cuda") and not torch.cuda.is_available():
+            raise ConfigError(f"device {cfg.run.device!r} requested but CUDA is not available on this machine")
+        self.device = torch.device(cfg.run.device)
+        torch.manual_seed(cfg.run.seed)
+        self.rng = np.random.default_rng(cfg.run.seed)
         self.agent = Agent(cfg, self.device)
-        self.buffer = ReplayBuffer(cfg.buffer_size, cfg.n_step, cfg.gamma)
-        self.demos = ReplayBuffer(cfg.demo_buffer_size, cfg.n_step, cfg.gamma) if cfg.method in ("silp", "bc") else None
-        self.prm_demos = PrmDemos(cfg) if cfg.prm_demos else None
-        self.venv = silp.VecEnv(num_envs=cfg.episodes_per_epoch, seed=cfg.seed, config=cfg.env_config())
-        self.evaluator = Evaluator(cfg.eval_env_config(), cfg.eval_episodes, cfg.eval_seed, reachable_only=cfg.eval_reachable_only)
-        self.validator = None if not cfg.validation_episodes else Evaluator(
-            cfg.eval_env_config(), cfg.validation_episodes, cfg.validation_seed, reachable_only=cfg.eval_reachable_only,
+        self.buffer = ReplayBuffer(cfg.algo.buffer_size, cfg.algo.n_step, cfg.algo.gamma)
+        self.demos = ReplayBuffer(cfg.method.demo_buffer_size, cfg.algo.n_step, cfg.algo.gamma) if cfg.method.name in ("silp", "bc") else None
+        self.prm_demos = PrmDemos(cfg) if cfg.method.prm_demos else None
+        self.venv = silp.VecEnv(num_envs=cfg.algo.episodes_per_epoch, seed=cfg.run.seed, config=cfg.env_config())
+        self.evaluator = Evaluator(cfg.eval_env_config(), cfg.eval.eval_episodes, cfg.eval.eval_seed, reachable_only=cfg.eval.eval_reachable_only)
+        self.validator = None if not cfg.eval.validation_episodes else Evaluator(
+            cfg.eval_env_config(), cfg.eval.validation_episodes, cfg.eval.validation_seed, reachable_only=cfg.eval.eval_reachable_only,
         )
         self.selected: dict | None = None
         self.selected_actor: dict[str, torch.Tensor] | None = None
@@ -145,7 +145,7 @@ class Trainer:
     def candidates(self) -> list[tuple[str, nn.Module | None]]:
         """(column prefix, actor) of every policy an evaluation runs: the training actor
         (``eval/``, actor None) and each TrainConfig.actor_ema average (``eval_ema<rate>/``)."""
-        return [("eval/", None), *((ema_prefix(r), e) for r, e in zip(self.cfg.actor_ema, self.agent.actor_emas))]
+        return [("eval/", None), *((ema_prefix(r), e) for r, e in zip(self.cfg.eval.actor_ema, self.agent.actor_emas))]
 
     def evaluate(self) -> dict:
         """The evaluation columns of a row: each candidate's on the evaluation set and, with a
@@ -154,7 +154,7 @@ class Trainer:
         evaluation-set numbers fill the ``select/...`` columns."""
         out: dict = {}
         for prefix, actor in self.candidates():
-            if self.cfg.snapshots:
+            if self.cfg.eval.snapshots:
                 self.write_snapshot(prefix, actor)
             res = self.evaluator(self.policy(False, actor))
             out.update({prefix + k.removeprefix("eval/"): v for k, v in res.items()})
@@ -163,7 +163,7 @@ class Trainer:
             vres = self.validator(self.policy(False, actor))
             for k in ("success_rate", "clean_success_rate"):
                 out["val" + prefix.removeprefix("eval")[:-1] + "/" + k] = vres["eval/" + k]
-            score = vres[f"eval/{self.cfg.select_by}_rate"]
+            score = vres[f"eval/{self.cfg.eval.select_by}_rate"]
             if self.selected is None or score >= self.selected.get("val_score", self.selected["val_success_rate"]):
                 self.selected = {
                     "epoch": self.epoch, "policy": policy_name(prefix), "val_success_rate": vres["eval/success_rate"], "val_score": score,
@@ -194,39 +194,39 @@ class Trainer:
 
     def behaviour_policy(self):
         """What collects this epoch's episodes: random actions in the random phase
-        (:func:`random_valid_actions` or uniform, ``cfg.random_actions``), then the exploring
+        (:func:`random_valid_actions` or uniform, ``cfg.algo.random_actions``), then the exploring
         policy."""
         cfg = self.cfg
-        if self.epoch < cfg.random_epochs:
-            if cfg.random_actions == "valid":
+        if self.epoch < cfg.algo.random_epochs:
+            if cfg.algo.random_actions == "valid":
                 return lambda obs: random_valid_actions(self.venv, self.rng)
             return lambda obs: self.rng.uniform(-1.0, 1.0, (len(obs), 3))
         return self.policy(explore=True)
 
     def collect(self) -> float:
         cfg = self.cfg
-        e = run_episodes(self.venv, silp.split_seed(cfg.seed, self.epoch), self.behaviour_policy())
-        stay_rng = np.random.default_rng(silp.split_seed(cfg.seed ^ 0x57A7, self.epoch))
+        e = run_episodes(self.venv, silp.split_seed(cfg.run.seed, self.epoch), self.behaviour_policy())
+        stay_rng = np.random.default_rng(silp.split_seed(cfg.run.seed ^ 0x57A7, self.epoch))
         for i in range(len(e.length)):
             episode = e.episode(i)
-            if cfg.collision_handling == "skip":  # SILP+ type-1: collision rows are not stored
+            if cfg.env.collision_handling == "skip":  # SILP+ type-1: collision rows are not stored
                 keep = ~episode[5]
                 episode = tuple(x[keep] for x in episode)
             self.buffer.add_episode(*episode)
-            if cfg.stay_fraction > 0:
-                self.buffer.add_episode(*stay_rows(episode[0], cfg.stay_fraction, stay_rng, cfg.success_radius))
+            if cfg.method.stay_fraction > 0:
+                self.buffer.add_episode(*stay_rows(episode[0], cfg.method.stay_fraction, stay_rng, cfg.env.success_radius))
         self.agent.norm.update(np.concatenate([e.visited_states(i) for i in range(len(e.length))]))
         self.env_steps += int(e.length.sum())
-        if cfg.method == "silp":
+        if cfg.method.name == "silp":
             assert self.demos is not None
             t0 = time.perf_counter()
-            demos = plan_silp_demos(e, cfg, seed=silp.split_seed(cfg.seed ^ 0x5117, self.epoch))
+            demos = plan_silp_demos(e, cfg, seed=silp.split_seed(cfg.run.seed ^ 0x5117, self.epoch))
             self.planner_s += time.perf_counter() - t0
             obs, act, rew, next_obs, done, demo_return = demos
             self.demos.add_episode(obs, act, rew, next_obs, done, demo_return=demo_return)
             if self.prm_demos is not None:
                 t0 = time.perf_counter()
-                obs, act, rew, next_obs, done, demo_return = self.prm_demos(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, self.epoch))
+                obs, act, rew, next_obs, done, demo_return = self.prm_demos(e, seed=silp.split_seed(cfg.run.seed ^ 0x9A3D, self.epoch))
                 self.planner_s += time.perf_counter() - t0
                 if len(obs):
                     self.demos.add_episode(obs, act, rew, next_obs, done, demo_return=demo_return)
@@ -240,18 +240,18 @@ class Trainer:
         sums: dict[str, float] = {}
         if len(self.buffer) == 0:
             return sums
-        use_demos = self.demos is not None and len(self.demos) > 0 and cfg.method == "silp"
-        n_pi = cfg.batch_size - cfg.demo_batch if use_demos else cfg.batch_size
-        for _ in range(cfg.updates_per_epoch):
-            if cfg.method == "her":
-                b = self.buffer.sample_her(self.rng, n_pi, cfg.her_k, cfg.success_radius)
+        use_demos = self.demos is not None and len(self.demos) > 0 and cfg.method.name == "silp"
+        n_pi = cfg.algo.batch_size - cfg.method.demo_batch if use_demos else cfg.algo.batch_size
+        for _ in range(cfg.algo.updates_per_epoch):
+            if cfg.method.name == "her":
+                b = self.buffer.sample_her(self.rng, n_pi, cfg.method.her_k, cfg.env.success_radius)
             else:
                 b = self.buffer.sample(self.rng, n_pi)
             n_demo = 0
             if use_demos:
                 assert self.demos is not None
-                b = Batch.cat(b, self.demos.sample(self.rng, cfg.demo_batch))
-                n_demo = cfg.demo_batch
+                b = Batch.cat(b, self.demos.sample(self.rng, cfg.method.demo_batch))
+                n_demo = cfg.method.demo_batch
             metrics = self.agent.update(b, n_demo)
             self.updates += 1
             bad = [k for k, v in metrics.items() if not math.isfinite(v)]
@@ -262,21 +262,21 @@ class Trainer:
                 )
             for k, v in metrics.items():
                 sums[k] = sums.get(k, 0.0) + v
-        return {k: v / cfg.updates_per_epoch for k, v in sums.items()}
+        return {k: v / cfg.algo.updates_per_epoch for k, v in sums.items()}
 
     def bc_epoch(self) -> dict[str, float]:
         assert self.demos is not None
         total = 0.0
-        for _ in range(self.cfg.updates_per_epoch):
-            total += self.agent.bc_update(self.demos.sample(self.rng, self.cfg.batch_size))["losses/bc"]
+        for _ in range(self.cfg.algo.updates_per_epoch):
+            total += self.agent.bc_update(self.demos.sample(self.rng, self.cfg.algo.batch_size))["losses/bc"]
             self.updates += 1
-        return {"losses/bc": total / self.cfg.updates_per_epoch}
+        return {"losses/bc": total / self.cfg.algo.updates_per_epoch}
 
     # ---- the run --------------------------------------------------------------------------
     def run(self) -> dict:
         cfg = self.cfg
         self.dir.mkdir(parents=True, exist_ok=True)
-        if cfg.resume:
+        if cfg.run.resume:
             if self.ckpt_path.exists():
                 self.restore()
             else:
@@ -291,10 +291,10 @@ class Trainer:
             print(f"{self.dir.name}: starting over without a checkpoint; the earlier metrics.csv is now {kept.name}", file=sys.stderr)
         (self.dir / "config.json").write_text(cfg.to_json())
         ev = self.evaluator
-        eval_set = {"task": cfg.task, "seed": cfg.eval_seed, "reachable_only": cfg.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
+        eval_set = {"task": cfg.env.task, "seed": cfg.eval.eval_seed, "reachable_only": cfg.eval.eval_reachable_only, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
         if self.validator is not None:
             vs = self.validator
-            eval_set["validation"] = {"seed": cfg.validation_seed, "draws": list(vs.draws), "skipped_unreachable": list(vs.skipped)}
+            eval_set["validation"] = {"seed": cfg.eval.validation_seed, "draws": list(vs.draws), "skipped_unreachable": list(vs.skipped)}
         (self.dir / "eval_set.json").write_text(json.dumps(eval_set))
         manual = self.agent.manual
         changed = provenance.record(self.dir, self.epoch, gemm=manual.gemm.backend if manual is not None else "torch")
@@ -303,18 +303,18 @@ class Trainer:
                 f"warning: resuming {self.dir.name} at epoch {self.epoch} under a different build ({', '.join(changed)} changed; "
                 "environment.json has both): from here the run may differ from an unbroken one", file=sys.stderr,
             )
-        if cfg.method == "bc" and self.demos is not None and len(self.demos) == 0:
+        if cfg.method.name == "bc" and self.demos is not None and len(self.demos) == 0:
             self.demos.add_episode(*collect_policy_demos(cfg))
         tb = TensorBoard(self.dir / "tb")
         bar = None
-        if cfg.progress:
+        if cfg.run.progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=cfg.epochs, initial=self.epoch, desc=cfg.name, unit="epoch", dynamic_ncols=True)
+            bar = tqdm(total=cfg.run.epochs, initial=self.epoch, desc=cfg.name, unit="epoch", dynamic_ncols=True)
         try:
-            while self.epoch < cfg.epochs:
+            while self.epoch < cfg.run.epochs:
                 t0 = time.perf_counter()
-                if cfg.method == "bc":
+                if cfg.method.name == "bc":
                     train_sr = float("nan")
                     metrics = self.bc_epoch()
                 else:
@@ -322,7 +322,7 @@ class Trainer:
                     metrics = self.update()
                 self.epoch += 1
                 self.wall += time.perf_counter() - t0
-                if self.epoch % cfg.eval_every == 0 or self.epoch == cfg.epochs:
+                if self.epoch % cfg.eval.eval_every == 0 or self.epoch == cfg.run.epochs:
                     row = {
                         "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
                         "wall_s": round(self.wall, 3), "updates_per_s": self.updates / max(self.wall, 1e-9),
@@ -336,10 +336,10 @@ class Trainer:
                     write_csv(self.dir / "metrics.csv", self.rows)
                     if bar is not None:
                         post = {"success": f"{row['eval/success_rate']:.2f}"}
-                        if cfg.actor_ema:  # the first average's, which --export-ema exports
-                            post["average"] = f"{row[ema_prefix(cfg.actor_ema[0]) + 'success_rate']:.2f}"
+                        if cfg.eval.actor_ema:  # the first average's, which --export-ema exports
+                            post["average"] = f"{row[ema_prefix(cfg.eval.actor_ema[0]) + 'success_rate']:.2f}"
                         bar.set_postfix(**post, steps_s=f"{self.env_steps / max(self.wall, 1e-9):.0f}")
-                if self.epoch % cfg.checkpoint_every == 0 or self.epoch == cfg.epochs:
+                if self.epoch % cfg.run.checkpoint_every == 0 or self.epoch == cfg.run.epochs:
                     self.save()
                 if bar is not None:
                     bar.update(1)
@@ -359,7 +359,7 @@ class Trainer:
         Deterministic policies on fixed draws, so a rerun (``--resume`` of a finished run)
         writes the same numbers."""
         cfg = self.cfg
-        ev = Evaluator(cfg.eval_env_config(), cfg.test_episodes, cfg.test_seed, reachable_only=cfg.eval_reachable_only)
+        ev = Evaluator(cfg.eval_env_config(), cfg.eval.test_episodes, cfg.eval.test_seed, reachable_only=cfg.eval.eval_reachable_only)
         policies = [(on_test_set(prefix), actor) for prefix, actor in self.candidates()]
         if self.selected_actor is not None:
             policies.append((on_test_set("select/"), self.selected_module()))
@@ -368,27 +368,27 @@ class Trainer:
             row.update({prefix + k.removeprefix("eval/"): v for k, v in ev(self.policy(False, actor)).items()})
         path = self.dir / "eval_set.json"
         eval_set = json.loads(path.read_text())
-        eval_set["test"] = {"seed": cfg.test_seed, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
+        eval_set["test"] = {"seed": cfg.eval.test_seed, "draws": list(ev.draws), "skipped_unreachable": list(ev.skipped)}
         path.write_text(json.dumps(eval_set))
 
     def finish(self) -> None:
         cfg = self.cfg
-        if cfg.test_episodes and self.rows:
+        if cfg.eval.test_episodes and self.rows:
             self.test()
         write_csv(self.dir / "metrics.csv", self.rows)
         if self.rows:
-            plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.upper()}-{cfg.method} task {cfg.task}")
-        policy = self.selected_module() if self.validator is not None else self.agent.actor_emas[0] if cfg.export_ema else None
+            plot_curves(self.rows, self.dir / "curves.png", f"{cfg.algo.name.upper()}-{cfg.method.name} task {cfg.env.task}")
+        policy = self.selected_module() if self.validator is not None else self.agent.actor_emas[0] if cfg.eval.export_ema else None
         meta = ckpt_io.actor_meta(cfg, epoch=self.epoch)
-        if cfg.export_ema:
-            meta["actor_ema"] = cfg.actor_ema[0]
+        if cfg.eval.export_ema:
+            meta["actor_ema"] = cfg.eval.actor_ema[0]
         if self.selected is not None:
-            meta["selected"] = {k: self.selected[k] for k in ("epoch", "policy", "val_success_rate")} | {"select_by": cfg.select_by}
+            meta["selected"] = {k: self.selected[k] for k in ("epoch", "policy", "val_success_rate")} | {"select_by": cfg.eval.select_by}
         ckpt_io.export_actor(self.agent.export_actor(policy), self.dir / "actor.safetensors", meta)
-        if cfg.mcap_episodes > 0:
-            n = cfg.mcap_episodes
+        if cfg.run.mcap_episodes > 0:
+            n = cfg.run.mcap_episodes
             silp.record_mcap(
                 str(self.dir / "policy.mcap"), self.policy(False, policy),
-                episodes=n, seed=cfg.eval_seed, config=cfg.eval_env_config(),
-                draws=list(reachable_draws(cfg.env_task, n, cfg.eval_seed)[0]) if cfg.eval_reachable_only else None,
+                episodes=n, seed=cfg.eval.eval_seed, config=cfg.eval_env_config(),
+                draws=list(reachable_draws(cfg.env_task, n, cfg.eval.eval_seed)[0]) if cfg.eval.eval_reachable_only else None,
             )

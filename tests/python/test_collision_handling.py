@@ -77,7 +77,7 @@ def test_trainer_stores_collisions_under_store_and_not_under_skip(tmp_path):
     type-1 stores the recovery rows only."""
     stored = {}
     for handling in ("store", "skip"):
-        cfg = TrainConfig(
+        cfg = TrainConfig.of(
             hidden=(16,), out=tmp_path / handling, progress=False, random_epochs=1, random_actions="uniform", collision_handling=handling, seed=2,
         )
         t = Trainer(cfg)
@@ -94,9 +94,9 @@ def test_trainer_stores_collisions_under_store_and_not_under_skip(tmp_path):
     assert c_store > 0 and c_skip == 0
     assert n_store - n_skip == c_store, "the same episodes, less their collision rows"
     with pytest.raises(ConfigError, match="in-step"):
-        TrainConfig(collision_handling="type-3").validate()
+        TrainConfig.of(collision_handling="type-3").validate()
     with pytest.raises(ConfigError, match="n_step 1"):
-        TrainConfig(collision_handling="skip", n_step=3).validate()
+        TrainConfig.of(collision_handling="skip", n_step=3).validate()
 
 
 @pytest.mark.parametrize("task", [2, 3])
@@ -110,10 +110,10 @@ def test_tasks_2_and_3_draw_the_obstacle_in_the_authors_region(task):
         assert region(c) and c[2] == pytest.approx((o[11] - o[10]) / 2), c
         inside_wide += region([(ow[6] + ow[7]) / 2, (ow[8] + ow[9]) / 2])
     assert inside_wide < 100, inside_wide
-    assert TrainConfig(task=task, obstacle_region="wide").env_task == f"task{task}-wide"
-    assert TrainConfig(task=task).env_task == task
+    assert TrainConfig.of(task=task, obstacle_region="wide").env_task == f"task{task}-wide"
+    assert TrainConfig.of(task=task).env_task == task
     with pytest.raises(ConfigError, match="Task 1"):
-        TrainConfig(task=1, obstacle_region="wide").validate()
+        TrainConfig.of(task=1, obstacle_region="wide").validate()
 
 
 def test_runs_written_before_the_settings_load_with_the_first_reading():
@@ -122,7 +122,7 @@ def test_runs_written_before_the_settings_load_with_the_first_reading():
     old = TrainConfig().to_json().replace('"collision_handling": "store",', "").replace('"obstacle_region": "authors",', "")
     old = old.replace('"random_actions": "valid",', "")
     cfg = TrainConfig.from_json(old)
-    assert (cfg.collision_handling, cfg.obstacle_region, cfg.random_actions) == ("in-step", "wide", "uniform")
+    assert (cfg.env.collision_handling, cfg.env.obstacle_region, cfg.algo.random_actions) == ("in-step", "wide", "uniform")
     with pytest.raises(ConfigError, match="does not know: obstacle_shape"):
         TrainConfig.from_json(TrainConfig().to_json().replace('"algo"', '"obstacle_shape": 1, "algo"'))
 
@@ -154,12 +154,12 @@ def test_random_phase_explores_with_valid_actions(tmp_path):
     random actions (our first reading) collide often."""
     collisions = {}
     for mode in ("valid", "uniform"):
-        t = Trainer(TrainConfig(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=2, random_actions=mode))
+        t = Trainer(TrainConfig.of(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=2, random_actions=mode))
         t.collect()
         collisions[mode] = int(t.buffer.collided[: len(t.buffer)].sum())
     assert collisions["valid"] == 0 and collisions["uniform"] > 20, collisions
     with pytest.raises(ConfigError, match="valid, uniform"):
-        TrainConfig(random_actions="gaussian").validate()
+        TrainConfig.of(random_actions="gaussian").validate()
 
 
 @pytest.mark.parametrize("handling", ["store", "skip", "terminate", "in-step"])
@@ -175,7 +175,7 @@ def test_planner_mcap_safety_filter_and_moving_scenes_work_under_every_collision
     venv = silp.VecEnv(task=2, num_envs=6, seed=1, max_steps=40, collision_handling=handling)
     e = run_episodes(venv, 1, lambda o: rng.uniform(-1, 1, (len(o), 3)))
     assert e.collided.any()
-    obs, act, rew, next_obs, done, _ = plan_silp_demos(e, TrainConfig(collision_handling=handling), seed=0)
+    obs, act, rew, next_obs, done, _ = plan_silp_demos(e, TrainConfig.of(collision_handling=handling), seed=0)
     assert len(obs) > 0 and np.isfinite(rew).all() and (np.abs(act) <= 1 + 1e-9).all()
     safe = silp.VecEnv(task=2, num_envs=6, seed=1, max_steps=40, collision_handling=handling, safety_filter=True)
     e2 = run_episodes(safe, 1, lambda o: rng.uniform(-1, 1, (len(o), 3)))

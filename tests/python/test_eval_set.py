@@ -94,7 +94,7 @@ def test_wrong_number_of_draws_is_an_error():
 
 
 def test_runs_before_the_option_keep_the_full_set():
-    assert TrainConfig().eval_reachable_only
+    assert TrainConfig().eval.eval_reachable_only
     old = json.loads(TrainConfig().to_json())
     del old["eval_reachable_only"]
-    assert not TrainConfig.from_json(json.dumps(old)).eval_reachable_only
+    assert not TrainConfig.from_json(json.dumps(old)).eval.eval_reachable_only

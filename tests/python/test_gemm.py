@@ -110,9 +110,9 @@ def test_unknown_backend_names_the_valid_ones():
     with pytest.raises(ValueError, match="auto, torch, openblas"):
         resolve("eigen")
     with pytest.raises(ConfigError, match="auto, torch, openblas"):
-        TrainConfig(gemm="eigen").validate()
+        TrainConfig.of(gemm="eigen").validate()
     # the backend is not part of a run's identity (float rounding only, like update_impl)
-    assert TrainConfig(gemm="torch").identity() == TrainConfig(gemm="openblas").identity()
+    assert TrainConfig.of(gemm="torch").identity() == TrainConfig.of(gemm="openblas").identity()
 
 
 @pytest.mark.skipif(not __import__("os").path.exists("/proc/cpuinfo"), reason="reads /proc/cpuinfo")

@@ -23,7 +23,7 @@ def batches(n: int, seed: int = 0) -> list:
 
 def trained(impl: str, bs: list, n_demo: int, **kw) -> tuple[Agent, list[dict]]:
     torch.manual_seed(0)
-    agent = Agent(TrainConfig(update_impl=impl, method="silp" if n_demo else "baseline", **kw), torch.device("cpu"))
+    agent = Agent(TrainConfig.of(update_impl=impl, method="silp" if n_demo else "baseline", **kw), torch.device("cpu"))
     return agent, [agent.update(b, n_demo) for b in bs]
 
 
@@ -83,7 +83,7 @@ def test_twin_critic_tie_sends_half_the_gradient_to_each(gemm):
     agents = []
     for impl in ("autograd", "manual"):
         torch.manual_seed(0)
-        ag = Agent(TrainConfig(update_impl=impl, method="silp", hidden=(64, 48), gemm=gemm), torch.device("cpu"))
+        ag = Agent(TrainConfig.of(update_impl=impl, method="silp", hidden=(64, 48), gemm=gemm), torch.device("cpu"))
         ag.critics[1].load_state_dict(ag.critics[0].state_dict())
         ag.critics_target[1].load_state_dict(ag.critics_target[0].state_dict())
         ag.update(bs[0], 16)
@@ -96,15 +96,15 @@ def test_twin_critic_tie_sends_half_the_gradient_to_each(gemm):
 
 
 def test_auto_picks_manual_where_it_applies():
-    assert TrainConfig().manual_update and TrainConfig(algo="ddpg").manual_update
-    assert not TrainConfig(critic_layer_norm=True).manual_update
-    assert not TrainConfig(update_impl="autograd").manual_update
+    assert TrainConfig().manual_update and TrainConfig.of(algo="ddpg").manual_update
+    assert not TrainConfig.of(critic_layer_norm=True).manual_update
+    assert not TrainConfig.of(update_impl="autograd").manual_update
     with pytest.raises(ConfigError, match="plain critics"):
-        TrainConfig(update_impl="manual", critic_layer_norm=True).validate()
+        TrainConfig.of(update_impl="manual", critic_layer_norm=True).validate()
     with pytest.raises(ConfigError, match="auto, manual, autograd"):
-        TrainConfig(update_impl="jax").validate()
+        TrainConfig.of(update_impl="jax").validate()
     # how gradients are computed is not part of a run's identity (a resume may switch)
-    assert TrainConfig(update_impl="autograd").identity() == TrainConfig().identity()
+    assert TrainConfig.of(update_impl="autograd").identity() == TrainConfig().identity()
 
 
 def test_adam_step_is_the_optimisers_own_step_bit_for_bit():

@@ -182,7 +182,7 @@ def test_exported_actor_folds_the_observation_normaliser(tmp_path: Path) -> None
     from trainer.agent import Agent
     from trainer.config import TrainConfig
 
-    agent = Agent(TrainConfig(hidden=(32, 32), obs_norm=True, goal_delta=False), torch.device("cpu"))
+    agent = Agent(TrainConfig.of(hidden=(32, 32), obs_norm=True, goal_delta=False), torch.device("cpu"))
     rng = np.random.default_rng(0)
     agent.norm.update(rng.normal(0.3, 0.2, (500, 15)) * np.arange(1, 16))
     assert agent.norm.std_np.min() > 0.01

@@ -28,7 +28,7 @@ def one_thread():
 
 
 def config(seed: int, **kw) -> TrainConfig:
-    return TrainConfig(method="baseline", hidden=(32, 32), update_impl="autograd", seed=seed, **kw)
+    return TrainConfig.of(method="baseline", hidden=(32, 32), update_impl="autograd", seed=seed, **kw)
 
 
 def batches(n: int, seed: int) -> list[Batch]:
@@ -153,7 +153,7 @@ def test_unstacked_agent_trains_on_as_the_run_would():
     ({"actor_ema": (0.01,)}, "actor_ema"),
 ])
 def test_unsupported_configs_are_refused(kw, message):
-    cfg = TrainConfig(**{"method": "baseline", "hidden": (32, 32), **kw})
+    cfg = TrainConfig.of(**{"method": "baseline", "hidden": (32, 32), **kw})
     with pytest.raises(ValueError, match=message):
         PopulationSAC.from_agents([Agent(cfg, CPU)])
 

@@ -5,7 +5,6 @@ and ``silp-train planning-time``."""
 from __future__ import annotations
 
 import csv
-import dataclasses
 import importlib.util
 import json
 import os
@@ -168,10 +167,10 @@ def test_interrupted_sweep_continues_from_checkpoint(tmp_path):
 
 
 def test_failed_run_is_reported_and_the_others_continue(tmp_path):
-    base = dataclasses.replace(base_config(TINY), out=tmp_path, progress=False)
+    base = base_config(TINY).replace(out=tmp_path, progress=False)
     # her: a corrupt checkpoint (the trainer fails); silp: another configuration (never touched)
     for method, change in (("her", {}), ("silp", {"gamma": 0.9})):
-        cfg = dataclasses.replace(base, method=method, **change)
+        cfg = base.replace(method=method, **change)
         cfg.run_dir.mkdir(parents=True)
         (cfg.run_dir / "config.json").write_text(cfg.to_json())
     (tmp_path / "task2_sac_her_s0" / "checkpoint.pt").write_bytes(b"not a checkpoint")

@@ -103,8 +103,8 @@ def test_presets_set_the_paper_method_and_ours_under_the_command_line(tmp_path):
     assert (cfg["collision_handling"], cfg["obstacle_region"], cfg["success_radius"]) == ("store", "authors", 0.05)
     best = base_config(["--preset=best", "--success-radius", "0.04"])
     for k, v in PRESETS["best"].items():
-        assert getattr(best, k) == (0.04 if k == "success_radius" else v), k
-    assert best.goal_delta and best.silp_finish_radius == 0.15
+        assert best.flat()[k] == (0.04 if k == "success_radius" else v), k
+    assert best.algo.goal_delta and best.method.silp_finish_radius == 0.15
     p = train(tmp_path, "--preset", "ours", check=False)
     assert p.returncode == 2 and "paper, best" in p.stderr
 
@@ -120,7 +120,7 @@ def test_bc_loss_zero_where_filter_zero():
 
 def test_logged_losses_are_means_over_the_epochs_updates(tmp_path):
     """Trainer.update logs each loss and chart as the mean over its updates, not the last."""
-    t = Trainer(TrainConfig(method="silp", hidden=(16,), updates_per_epoch=5, out=tmp_path, progress=False, random_epochs=0))
+    t = Trainer(TrainConfig.of(method="silp", hidden=(16,), updates_per_epoch=5, out=tmp_path, progress=False, random_epochs=0))
     t.collect()
     seen, real = [], t.agent.update
     t.agent.update = lambda b, n_demo=0: seen.append(real(b, n_demo)) or seen[-1]  # records what the real update returns
@@ -134,7 +134,7 @@ def test_logged_losses_are_means_over_the_epochs_updates(tmp_path):
 def test_q_filter_off_clones_every_demo_row(tmp_path):
     rates = {}
     for qf in (True, False):
-        cfg = TrainConfig(method="silp", hidden=(16,), q_filter=qf, updates_per_epoch=1, out=tmp_path / str(qf), progress=False, random_epochs=0)
+        cfg = TrainConfig.of(method="silp", hidden=(16,), q_filter=qf, updates_per_epoch=1, out=tmp_path / str(qf), progress=False, random_epochs=0)
         t = Trainer(cfg)
         t.collect()
         rates[qf] = t.update()["charts/q_filter_rate"]
@@ -163,7 +163,7 @@ def test_demo_returns_and_the_return_bound_q_filter(tmp_path):
 
     runs = {}
     for mode in ("off", "finish", "all"):
-        cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / mode, progress=False, random_epochs=0, q_filter_return=mode)
+        cfg = TrainConfig.of(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / mode, progress=False, random_epochs=0, q_filter_return=mode)
         t = Trainer(cfg)
         t.collect()
         runs[mode] = t
@@ -175,7 +175,7 @@ def test_demo_returns_and_the_return_bound_q_filter(tmp_path):
     assert (known["finish"] <= known["all"]).all()  # the segments are among the paths
     # Every finish row starts within the finish radius, and a row into the goal returns +1.
     goal_d = np.linalg.norm(d.obs[:n, 3:6] - d.obs[:n, 12:15], axis=1)
-    assert (goal_d[known["finish"]] < runs["all"].cfg.silp_finish_radius + 1e-6).all()
+    assert (goal_d[known["finish"]] < runs["all"].cfg.method.silp_finish_radius + 1e-6).all()
     np.testing.assert_array_equal(d.demo_return[:n][d.done[:n] > 0], 1.0)
     # The filter: a known return above every Q passes the row; unknown (-inf) leaves the critic's call.
     t, rng = runs["all"], np.random.default_rng(0)
@@ -185,7 +185,7 @@ def test_demo_returns_and_the_return_bound_q_filter(tmp_path):
         rate = t.agent.update(b, n_demo=64)["charts/q_filter_rate"]
         assert rate == 1.0 if g_row > 0 else rate < 1.0
     with pytest.raises(ConfigError, match="off, finish, all"):
-        TrainConfig(q_filter_return="yes").validate()
+        TrainConfig.of(q_filter_return="yes").validate()
 
 
 def test_stay_rows_are_the_models_zero_action_step(tmp_path):
@@ -205,16 +205,16 @@ def test_stay_rows_are_the_models_zero_action_step(tmp_path):
 
     sizes = {}
     for frac in (0.0, 0.25):
-        t = Trainer(TrainConfig(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / str(frac), progress=False, random_epochs=0, stay_fraction=frac))
+        t = Trainer(TrainConfig.of(method="silp", hidden=(16,), updates_per_epoch=1, out=tmp_path / str(frac), progress=False, random_epochs=0, stay_fraction=frac))
         t.collect()
         sizes[frac] = len(t.buffer)
         assert t.env_steps == sizes[0.0]  # the rows are not environment steps
     assert 0.15 < sizes[0.25] / sizes[0.0] - 1 < 0.35
     for bad in (-0.1, 1.5, float("nan")):
         with pytest.raises(ConfigError, match="stay_fraction"):
-            TrainConfig(stay_fraction=bad).validate()
+            TrainConfig.of(stay_fraction=bad).validate()
     with pytest.raises(ConfigError, match="n_step"):
-        TrainConfig(stay_fraction=0.1, n_step=3).validate()
+        TrainConfig.of(stay_fraction=0.1, n_step=3).validate()
 
 
 def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
@@ -223,7 +223,7 @@ def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
     none (each exit is a -10 collision)."""
     counts = {}
     for mode in ("collision", "stay"):
-        t = Trainer(TrainConfig(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=1, random_actions="uniform", workspace_exit=mode))
+        t = Trainer(TrainConfig.of(hidden=(16,), out=tmp_path / mode, progress=False, random_epochs=1, random_actions="uniform", workspace_exit=mode))
         t.collect()
         b, n = t.buffer, len(t.buffer)
         still = (np.abs(b.next_obs[:n] - b.obs[:n]).max(axis=1) == 0) & ~b.collided[:n]
@@ -232,7 +232,7 @@ def test_workspace_exit_stay_reaches_the_replay_buffer(tmp_path):
         np.testing.assert_allclose(b.rew[:n][still], -dist[still], atol=1e-5)
     assert counts["collision"] == 0 and counts["stay"] > 10, counts
     with pytest.raises(ConfigError, match="collision, stay"):
-        TrainConfig(workspace_exit="clip").validate()
+        TrainConfig.of(workspace_exit="clip").validate()
 
 
 def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
@@ -242,7 +242,7 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     from trainer.demos import PrmDemos
     from trainer.rollout import run_episodes
 
-    cfg = TrainConfig(method="silp", prm_demos=100, hidden=(16,), out=tmp_path / "prm", progress=False)
+    cfg = TrainConfig.of(method="silp", prm_demos=100, hidden=(16,), out=tmp_path / "prm", progress=False)
     venv = silp.VecEnv(task=2, num_envs=6, seed=0)
     e = run_episodes(venv, silp.split_seed(5, 0), lambda o: np.zeros((len(o), 3)))  # standing still: every episode misses
     prm = PrmDemos(cfg)
@@ -252,20 +252,20 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
     assert (rew[done > 0] == 1.0).all() and (rew[done == 0] < 0).all() and np.abs(act).max() <= 1.0
     starts = np.flatnonzero(np.r_[True, done[:-1] > 0])  # each path starts at its episode's start state
     np.testing.assert_array_equal(obs[starts], e.visited[0, : len(starts)])
-    final = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="final"))
+    final = PrmDemos(TrainConfig.of(method="silp", prm_demos=100, prm_demos_from="final"))
     e = run_episodes(venv, silp.split_seed(5, 1), lambda o: np.full((len(o), 3), 0.3))  # drifting off, mostly into the walls
     obs, act, rew, nxt, done, g = final(e, seed=3)
     starts = np.flatnonzero(np.r_[True, done[:-1] > 0])
     ends = e.visited[e.length, np.arange(len(e.length))]
     assert final.paths_kept >= 1 and all((np.abs(ends - o).max(axis=1) == 0).any() for o in obs[starts])
     np.testing.assert_allclose(silp.Robot().f_s(obs, act), nxt, atol=1e-9)
-    both = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="both", q_filter_return="finish"))
+    both = PrmDemos(TrainConfig.of(method="silp", prm_demos=100, prm_demos_from="both", q_filter_return="finish"))
     obs_b, _, _, _, done_b, g_b = both(e, seed=3)
     firsts = obs_b[np.flatnonzero(np.r_[True, done_b[:-1] > 0])]
     at = lambda states: [(np.abs(states - o).max(axis=1) == 0).any() for o in firsts]  # noqa: E731
     assert any(at(e.visited[0])) and any(at(ends)) and all(np.logical_or(at(e.visited[0]), at(ends)))
     assert np.isfinite(g_b).all() and (g_b[done_b > 0] == 1.0).all()  # known returns under "finish"
-    unfiltered = PrmDemos(TrainConfig(method="silp", prm_demos=100, prm_demos_from="both", prm_demos_filter=False))
+    unfiltered = PrmDemos(TrainConfig.of(method="silp", prm_demos=100, prm_demos_from="both", prm_demos_filter=False))
     obs_u, *_, g_u = unfiltered(e, seed=3)
     np.testing.assert_array_equal(obs_u, obs_b)  # the same paths; every row passes the Q-filter
     assert np.isposinf(g_u).all()
@@ -275,34 +275,34 @@ def test_prm_demos_are_env_transitions_of_the_missed_episodes(tmp_path):
 
     sizes = {}
     for n in (0, 100):
-        t = Trainer(TrainConfig(method="silp", prm_demos=n, hidden=(16,), out=tmp_path / str(n), progress=False))
+        t = Trainer(TrainConfig.of(method="silp", prm_demos=n, hidden=(16,), out=tmp_path / str(n), progress=False))
         t.collect()  # the random phase: both runs see the same episodes
         sizes[n] = len(t.demos)
     # the same first epoch replayed by hand: its PRM rows are exactly the difference
-    cfg = TrainConfig(method="silp", prm_demos=100, hidden=(16,), out=tmp_path / "replay", progress=False)
+    cfg = TrainConfig.of(method="silp", prm_demos=100, hidden=(16,), out=tmp_path / "replay", progress=False)
     t = Trainer(cfg)
-    e = run_episodes(t.venv, silp.split_seed(cfg.seed, 0), t.behaviour_policy())
-    expected = len(PrmDemos(cfg)(e, seed=silp.split_seed(cfg.seed ^ 0x9A3D, 0))[0])
+    e = run_episodes(t.venv, silp.split_seed(cfg.run.seed, 0), t.behaviour_policy())
+    expected = len(PrmDemos(cfg)(e, seed=silp.split_seed(cfg.run.seed ^ 0x9A3D, 0))[0])
     assert expected > 50 and sizes[100] - sizes[0] == expected
     for bad in ({"prm_demos": -1}, {"prm_demos": 100, "method": "her"}, {"prm_demos_from": "middle"}, {"prm_demos_filter": False}):
         with pytest.raises(ConfigError, match="prm_demos"):
-            TrainConfig(**bad).validate()
+            TrainConfig.of(**bad).validate()
 
 
 def test_eval_success_radius_sets_the_evaluation_ball(tmp_path):
     """Training at 3 cm, evaluating at 5 cm: the training envs use ``success_radius``, the
     evaluation envs ``eval_success_radius``; unset, evaluation follows training."""
-    t = Trainer(TrainConfig(success_radius=0.03, eval_success_radius=0.05, hidden=(16,), eval_episodes=4, out=tmp_path / "a", progress=False))
+    t = Trainer(TrainConfig.of(success_radius=0.03, eval_success_radius=0.05, hidden=(16,), eval_episodes=4, out=tmp_path / "a", progress=False))
     assert t.venv.success_radius == 0.03 and t.evaluator.venv.success_radius == 0.05
-    t = Trainer(TrainConfig(success_radius=0.03, hidden=(16,), eval_episodes=4, out=tmp_path / "b", progress=False))
+    t = Trainer(TrainConfig.of(success_radius=0.03, hidden=(16,), eval_episodes=4, out=tmp_path / "b", progress=False))
     assert t.evaluator.venv.success_radius == 0.03
     for bad in (0.0, -0.05, float("nan")):
         with pytest.raises(ConfigError, match="eval_success_radius"):
-            TrainConfig(eval_success_radius=bad).validate()
+            TrainConfig.of(eval_success_radius=bad).validate()
     old = json.loads(TrainConfig().to_json())
     del old["eval_success_radius"], old["prm_demos"], old["prm_demos_from"]
     back = TrainConfig.from_json(json.dumps(old))
-    assert back.eval_success_radius is None and back.prm_demos == 0 and back.prm_demos_from == "start"
+    assert back.eval.eval_success_radius is None and back.method.prm_demos == 0 and back.method.prm_demos_from == "start"
     train(tmp_path / "cli", "--method", "silp", "--prm-demos", "50", "--success-radius", "0.03", "--eval-success-radius", "0.05")
     run = tmp_path / "cli" / "task2_sac_silp_s0"
     cfg = json.loads((run / "config.json").read_text())
@@ -311,7 +311,7 @@ def test_eval_success_radius_sets_the_evaluation_ball(tmp_path):
 
 
 def test_batch_mix_is_32_demos_and_224_interactions(tmp_path):
-    cfg = TrainConfig(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
+    cfg = TrainConfig.of(method="silp", hidden=(16,), updates_per_epoch=3, out=tmp_path, progress=False, random_epochs=0)
     t = Trainer(cfg)
     t.collect()
     seen = []
@@ -403,7 +403,7 @@ def test_n_step_silp_trains_end_to_end(tmp_path):
 def test_goal_delta_folds_into_the_exported_actor(tmp_path):
     from trainer.agent import Agent
 
-    agent = Agent(TrainConfig(goal_delta=True, hidden=(32, 16)), torch.device("cpu"))
+    agent = Agent(TrainConfig.of(goal_delta=True, hidden=(32, 16)), torch.device("cpu"))
     x = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (200, 15)), dtype=torch.float32)
     exported = agent.export_actor()
     torch.testing.assert_close(exported(x), agent.actor(x), atol=2e-6, rtol=0)
@@ -416,7 +416,7 @@ def test_goal_delta_folds_into_the_exported_actor(tmp_path):
     obs = silp.Env(task=2, seed=0).reset(3)
     np.testing.assert_allclose(native.act(obs), actor(torch.as_tensor(obs, dtype=torch.float32)).detach().numpy(), atol=1e-5)
     with pytest.raises(ConfigError, match="obs-norm"):
-        TrainConfig(goal_delta=True, obs_norm=True).validate()
+        TrainConfig.of(goal_delta=True, obs_norm=True).validate()
 
 
 def test_critic_options_train_end_to_end(tmp_path):
@@ -433,12 +433,12 @@ def test_every_integer_setting_is_bounded(tmp_path):
     for name, (lo, hi) in INT_BOUNDS.items():
         for bad in (hi + 1, 2**64, 2**100, lo - 1):
             with pytest.raises(ConfigError, match=name):
-                TrainConfig(**{name: bad}).validate()
-    TrainConfig(seed=2**64 - 1, eval_seed=2**64 - 1, buffer_size=MAX_ROWS, threads=1024).validate()
+                TrainConfig.of(**{name: bad}).validate()
+    TrainConfig.of(seed=2**64 - 1, eval_seed=2**64 - 1, buffer_size=MAX_ROWS, threads=1024).validate()
     with pytest.raises(ConfigError, match="MAX_ROWS"):
-        TrainConfig(episodes_per_epoch=2000, max_steps=100_000).validate()
+        TrainConfig.of(episodes_per_epoch=2000, max_steps=100_000).validate()
     with pytest.raises(ConfigError, match="hidden"):
-        TrainConfig(hidden=(70000,)).validate()
+        TrainConfig.of(hidden=(70000,)).validate()
     p = train(tmp_path, "--buffer-size", str(2**62), check=False)
     assert p.returncode == 2 and "buffer_size" in p.stderr and "Traceback" not in p.stderr, p.stderr[-2000:]
 
@@ -459,7 +459,7 @@ def test_config_json_with_a_removed_option(tmp_path):
     assert p.returncode != 0 and "greedy-episodes" in p.stderr
     for bad in (-0.1, float("nan"), float("inf")):
         with pytest.raises(ConfigError, match="silp_finish_radius"):
-            TrainConfig(silp_finish_radius=bad).validate()
+            TrainConfig.of(silp_finish_radius=bad).validate()
 
 
 def test_bf16_layers_round_only_the_hidden_products(tmp_path):
@@ -480,7 +480,7 @@ def test_bf16_layers_round_only_the_hidden_products(tmp_path):
     g = torch.autograd.grad(lin(x.detach()).sum(), lin.weight)[0]
     assert ((low.weight.grad - g).abs().max() / g.abs().max()).item() < 2e-2
 
-    agent = Agent(TrainConfig(matmul_precision="bf16", hidden=(32, 16, 8)), torch.device("cpu"))
+    agent = Agent(TrainConfig.of(matmul_precision="bf16", hidden=(32, 16, 8)), torch.device("cpu"))
     kinds = [type(m) for m in agent.critics[0].q if isinstance(m, torch.nn.Linear)]
     assert kinds == [torch.nn.Linear, BF16Linear, BF16Linear, torch.nn.Linear]  # first and Q output stay float32
     kinds = [type(m) for m in agent.actor.body if isinstance(m, torch.nn.Linear)]
@@ -492,7 +492,7 @@ def test_bf16_layers_round_only_the_hidden_products(tmp_path):
     a = silp.NativePolicy(run / "actor.safetensors").act(obs)  # the export is a plain float32 actor
     assert np.isfinite(a).all() and np.abs(a).max() <= 1
     with pytest.raises(ConfigError, match="fp32, bf16"):
-        TrainConfig(matmul_precision="fp16").validate()
+        TrainConfig.of(matmul_precision="fp16").validate()
 
 
 def test_same_seed_runs_are_identical(tmp_path):
@@ -521,7 +521,7 @@ def test_actor_ema_is_the_polyak_average_of_the_actors_steps(algo):
     agents = {}
     for rates in ((), (0.3, 0.05)):
         torch.manual_seed(3)
-        agents[rates] = Agent(TrainConfig(algo=algo, hidden=(32, 32), actor_ema=rates), torch.device("cpu"))
+        agents[rates] = Agent(TrainConfig.of(algo=algo, hidden=(32, 32), actor_ema=rates), torch.device("cpu"))
     agent, plain = agents[(0.3, 0.05)], agents[()]
     expect = [[p.detach().clone() for p in agent.actor.parameters()] for _ in range(2)]
     for b in batches:
@@ -812,7 +812,7 @@ def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
     assert mkl is None or re.fullmatch(r"\d{4}(\.\d+)*", mkl), mkl
     if torch.backends.mkl.is_available() and sys.platform == "linux":
         assert mkl is not None
-    cfg = TrainConfig(matmul_precision="bf16", hidden=(16, 16))
+    cfg = TrainConfig.of(matmul_precision="bf16", hidden=(16, 16))
     monkeypatch.setattr(agent_mod, "cpu_bf16_native", lambda: False)
     with pytest.warns(RuntimeWarning, match="emulates"):
         Agent(cfg, torch.device("cpu"))
@@ -820,7 +820,7 @@ def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Agent(cfg, torch.device("cpu"))
-        Agent(TrainConfig(hidden=(16, 16)), torch.device("cpu"))  # fp32 never warns
+        Agent(TrainConfig.of(hidden=(16, 16)), torch.device("cpu"))  # fp32 never warns
 
 
 @pytest.mark.slow
@@ -854,37 +854,37 @@ def test_a_restart_without_checkpoint_keeps_the_earlier_metrics(tmp_path):
 
 def test_config_validation():
     with pytest.raises(ConfigError, match="sac, ddpg"):
-        TrainConfig(algo="ppo").validate()
+        TrainConfig.of(algo="ppo").validate()
     with pytest.raises(ConfigError, match="bc-policies"):
-        TrainConfig(method="bc").validate()
+        TrainConfig.of(method="bc").validate()
     with pytest.raises(ConfigError, match="her"):
-        TrainConfig(method="her", n_step=3).validate()
+        TrainConfig.of(method="her", n_step=3).validate()
     with pytest.raises(ConfigError, match="target_entropy"):
-        TrainConfig(target_entropy=float("nan")).validate()
+        TrainConfig.of(target_entropy=float("nan")).validate()
     for rates in ((0.0,), (1.5,), (float("nan"),), (0.01, 0.01)):
         with pytest.raises(ConfigError, match="actor_ema"):
-            TrainConfig(actor_ema=rates).validate()
+            TrainConfig.of(actor_ema=rates).validate()
     with pytest.raises(ConfigError, match="--actor-ema"):
-        TrainConfig(export_ema=True).validate()
+        TrainConfig.of(export_ema=True).validate()
     with pytest.raises(ConfigError, match="validation_seed"):
-        TrainConfig(validation_episodes=10, validation_seed=12345).validate()
+        TrainConfig.of(validation_episodes=10, validation_seed=12345).validate()
     with pytest.raises(ConfigError, match="test_seed"):
-        TrainConfig(test_episodes=10, test_seed=12345).validate()
+        TrainConfig.of(test_episodes=10, test_seed=12345).validate()
     with pytest.raises(ConfigError, match="test_seed"):
-        TrainConfig(test_episodes=10, validation_episodes=10, test_seed=54321).validate()
+        TrainConfig.of(test_episodes=10, validation_episodes=10, test_seed=54321).validate()
     with pytest.raises(ConfigError, match="test_episodes"):
-        TrainConfig(test_episodes=-1).validate()
+        TrainConfig.of(test_episodes=-1).validate()
     with pytest.raises(ConfigError, match="success, clean_success"):
-        TrainConfig(validation_episodes=10, select_by="reward").validate()
+        TrainConfig.of(validation_episodes=10, select_by="reward").validate()
     # the test set only evaluates: not part of a run's identity (a finished run may be tested anew)
-    assert TrainConfig(test_episodes=1000).identity() == TrainConfig().identity()
+    assert TrainConfig.of(test_episodes=1000).identity() == TrainConfig().identity()
     with pytest.raises(ConfigError, match="one of them"):
-        TrainConfig(validation_episodes=10, actor_ema=(0.01,), export_ema=True).validate()
+        TrainConfig.of(validation_episodes=10, actor_ema=(0.01,), export_ema=True).validate()
     # A config.json from before a setting existed reads back as the run behaved then.
     old = json.loads(TrainConfig().to_json())
     del old["goal_delta"], old["n_step"]
     back = TrainConfig.from_json(json.dumps(old))
-    assert back.goal_delta is False and back.n_step == 1 and TrainConfig().goal_delta is True
+    assert back.algo.goal_delta is False and back.algo.n_step == 1 and TrainConfig().algo.goal_delta is True
 
 
 def test_report_aggregates_seeds(tmp_path):
@@ -935,7 +935,7 @@ def test_corrupt_or_malformed_checkpoints_are_named_errors_and_nothing_trains(tm
     assert p.returncode == 2 and "malformed" in p.stderr, p.stderr[-500:]
     for name in ("../x", "a/b", ".."):
         with pytest.raises(ConfigError, match="plain folder name"):
-            TrainConfig(run_name=name).validate()
+            TrainConfig.of(run_name=name).validate()
 
 
 def test_tensorboard_logs_against_env_steps_with_prefixed_tags_and_hparams(tmp_path):

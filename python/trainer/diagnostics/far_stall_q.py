@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     torch.set_num_threads(1)
     cfg, agent = load_agent(a.run_dir)
-    env = silp.Env(task=a.task, max_steps=cfg.max_steps, success_radius=a.success_radius)
+    env = silp.Env(task=a.task, max_steps=cfg.env.max_steps, success_radius=a.success_radius)
     path_env = silp.Env(task=a.task, max_steps=100_000, success_radius=a.success_radius)
 
     def q(s: np.ndarray, act: np.ndarray) -> float:
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         s = replay_to_final(agent, env, silp.split_seed(a.seed, d["draw"])).copy()
         a_pi = agent.act(s[None], False, np.random.default_rng(0))[0]
         out = {"draw": d["draw"], "dist": round(float(np.linalg.norm(s[EE] - s[GOAL])), 3), "a_pi_max": round(float(np.abs(a_pi).max()), 4),
-               "q_pi": round(q(s, a_pi), 2), "g_stay": round(-float(np.linalg.norm(s[EE] - s[GOAL])) / (1 - cfg.gamma), 2)}
+               "q_pi": round(q(s, a_pi), 2), "g_stay": round(-float(np.linalg.norm(s[EE] - s[GOAL])) / (1 - cfg.algo.gamma), 2)}
         plan = silp.prm_plan(s[JOINTS], s[OBSTACLE], s[GOAL], samples=a.samples, seed=0)
         if plan["outcome"] == "found":
             path_env.reset_to(s[JOINTS], s[OBSTACLE], s[GOAL])
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
                 if term:
                     break
             out.update({"prm_actions": len(rews), "prm_reaches": bool(term), "q_prm": round(q(s, np.asarray(plan["actions"][0])), 2),
-                        "g_prm": round(float(sum(cfg.gamma**k * r for k, r in enumerate(rews))), 2)})
+                        "g_prm": round(float(sum(cfg.algo.gamma**k * r for k, r in enumerate(rews))), 2)})
         else:
             out["prm"] = plan["outcome"]
         print(json.dumps(out), flush=True)

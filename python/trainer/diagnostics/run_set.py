@@ -27,15 +27,15 @@ def run_set_parser(name: str, doc: str) -> argparse.ArgumentParser:
 def final_policies(cfg, agent) -> list[tuple[str, torch.nn.Module]]:
     """The final actor and each actor average of a run's last checkpoint, by policy name."""
     return [("actor", agent.export_actor())] + [
-        (policy_name(f"eval_ema{r}/"), agent.export_actor(e)) for r, e in zip(cfg.actor_ema, agent.actor_emas)
+        (policy_name(f"eval_ema{r}/"), agent.export_actor(e)) for r, e in zip(cfg.eval.actor_ema, agent.actor_emas)
     ]
 
 
 def episode_set_key(cfg) -> tuple:
     """What decides the episodes a run's evaluation plays, besides their number and seed."""
-    return (*cfg.eval_env_config().to_dict().items(), cfg.eval_reachable_only)
+    return (*cfg.eval_env_config().to_dict().items(), cfg.eval.eval_reachable_only)
 
 
 def episode_set(cfg, episodes: int, seed: int) -> Evaluator:
     """``episodes`` episodes of seed ``seed`` as the run of ``cfg`` evaluates them."""
-    return Evaluator(cfg.eval_env_config(), episodes, seed, cfg.eval_reachable_only)
+    return Evaluator(cfg.eval_env_config(), episodes, seed, cfg.eval.eval_reachable_only)

@@ -68,7 +68,7 @@ def study_run(run: Path, out: Path, a: argparse.Namespace) -> dict:
     cache = dict(np.load(cache_path)) if cache_path.exists() else {}
     sets = {}
     for name, episodes, seed in (("val", a.val_episodes, cfg["validation_seed"]), ("test", a.test_episodes, cfg["test_seed"])):
-        sets[name] = Evaluator(tc.eval_env_config(), episodes, seed, tc.eval_reachable_only)
+        sets[name] = Evaluator(tc.eval_env_config(), episodes, seed, tc.eval.eval_reachable_only)
     for i, (epoch, policy, path) in enumerate(snaps):
         for name, ev in sets.items():
             key = f"{name}/{epoch}/{policy}"
