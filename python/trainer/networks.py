@@ -7,6 +7,7 @@ import math
 import torch
 from torch import nn
 
+from silp import STATE_DIM
 from silp.obs import EE, GOAL
 
 
@@ -61,12 +62,12 @@ def fold_goal_delta(first: nn.Linear) -> nn.Linear:
     """A Linear on the 15-d state equal to ``first`` applied to ``GoalDelta()(state)``."""
     with torch.no_grad():
         w = first.weight.double()
-        extra = GOAL_DELTA_SCALE * w[:, 15:18]
-        w15 = w[:, :15].clone()
+        extra = GOAL_DELTA_SCALE * w[:, STATE_DIM:STATE_DIM + 3]
+        w15 = w[:, :STATE_DIM].clone()
         w15[:, GOAL] += extra
         w15[:, EE] -= extra
         # skip_init: no draw from torch's global generator (an export mid-run must not move it)
-        out = torch.nn.utils.skip_init(nn.Linear, 15, first.out_features, device=first.weight.device)
+        out = torch.nn.utils.skip_init(nn.Linear, STATE_DIM, first.out_features, device=first.weight.device)
         out.weight.copy_(w15.float())
         out.bias.copy_(first.bias)
     return out
