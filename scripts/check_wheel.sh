@@ -27,7 +27,7 @@ for _ in range(120):
     venv.step(venv.action_space.sample())
 assert silp.__file__.startswith(__import__("sys").prefix), silp.__file__
 assert trainer.config.__file__.startswith(__import__("sys").prefix), trainer.config.__file__
-assert trainer.config.TrainConfig().success_radius == silp.DEFAULT_SUCCESS_RADIUS
+assert trainer.config.TrainConfig().env.success_radius == silp.DEFAULT_SUCCESS_RADIUS
 PY
 "$tmp/venv/bin/silp-train" --help >/dev/null
 "$tmp/venv/bin/silp-eval" --help >/dev/null
