@@ -1,5 +1,5 @@
 """Paired A/B of the hand-written update on torch's BLAS and on numpy's OpenBLAS
-(TrainConfig.gemm, trainer/gemm.py): one process, one agent per backend from the same seed,
+(``gemm``, trainer/gemm.py): one process, one agent per backend from the same seed,
 blocks of updates alternating between them, so that the host's drift (this machine is
 shared) falls on both alike. Batch 256, one thread, batches drawn as bench_updates.py does.
 

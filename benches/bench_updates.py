@@ -9,8 +9,8 @@ Usage: python benches/bench_updates.py [--n 600] [--reps 3] [--precisions fp32,b
        [--impls auto,autograd] [--gemms torch,openblas] [--warmup 50]
 Prints one JSON line per (algo, hidden, method, matmul precision, update_impl). ``--compile``
 runs every network through ``torch.compile`` (inductor; forward and backward graphs) first.
-``--impls``: TrainConfig.update_impl values (auto: the manual SAC update, trainer/manual_sac.py,
-where it applies; autograd: the autograd one). ``--gemms``: TrainConfig.gemm values for the
+``--impls``: ``update_impl`` values (auto: the manual SAC update, trainer/manual_sac.py,
+where it applies; autograd: the autograd one). ``--gemms``: ``gemm`` values for the
 manual updates (trainer/gemm.py: torch's MKL or numpy's OpenBLAS).
 """
 
@@ -84,10 +84,10 @@ def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--n", type=int, default=600)
     p.add_argument("--reps", type=int, default=3)
-    p.add_argument("--precisions", default="fp32", help="comma list of fp32, bf16 (TrainConfig.matmul_precision)")
+    p.add_argument("--precisions", default="fp32", help="comma list of fp32, bf16 (silp-train --matmul-precision)")
     p.add_argument("--compile", action="store_true", help="torch.compile every network first")
-    p.add_argument("--impls", default="auto", help="comma list of TrainConfig.update_impl values: auto, manual, autograd")
-    p.add_argument("--gemms", default="auto", help="comma list of TrainConfig.gemm values: auto, torch, openblas (manual updates only)")
+    p.add_argument("--impls", default="auto", help="comma list of silp-train --update-impl values: auto, manual, autograd")
+    p.add_argument("--gemms", default="auto", help="comma list of silp-train --gemm values: auto, torch, openblas (manual updates only)")
     p.add_argument("--only", default="", help="comma list of algo-net keys, e.g. sac-256,sac-paper (default: all)")
     p.add_argument("--warmup", type=int, default=50, help="untimed updates first")
     a = p.parse_args(argv)

@@ -74,7 +74,7 @@ class Agent:
         ]).to(device)
         self.critics_target = copy.deepcopy(self.critics)
         self.actor_target = None if self.sac else copy.deepcopy(self.actor)
-        # Weight averages of the actor for evaluation only (TrainConfig.actor_ema)
+        # Weight averages of the actor for evaluation only (``actor_ema``)
         self.actor_emas = [copy.deepcopy(self.actor).requires_grad_(False) for _ in cfg.eval.actor_ema]
         # (target, source) parameter lists of the Polyak updates after each step; parameters are
         # updated and loaded in place, so the lists stay valid.

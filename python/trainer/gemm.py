@@ -132,7 +132,7 @@ class Gemm:
         self._np = self.backend == "openblas"
         if self._np:
             # numpy's OpenBLAS starts one thread per core; the runs here are one thread each
-            # (TrainConfig.threads), like torch's.
+            # (``threads``), like torch's.
             try:
                 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
             except ImportError as e:

@@ -26,7 +26,7 @@ def read_cell(v: str | None) -> float | str:
 
 
 def ema_prefix(rate: float) -> str:
-    """The column prefix of an actor weight average's evaluation (TrainConfig.actor_ema), e.g. ``eval_ema0.001/``."""
+    """The column prefix of an actor weight average's evaluation (``actor_ema``), e.g. ``eval_ema0.001/``."""
     return f"eval_ema{rate:g}/"
 
 
@@ -37,14 +37,14 @@ def policy_name(prefix: str) -> str:
 
 
 def on_test_set(prefix: str) -> str:
-    """The test-set column prefix (TrainConfig.test_episodes) of a policy's evaluation prefix:
+    """The test-set column prefix (``test_episodes``) of a policy's evaluation prefix:
     ``eval/`` -> ``test/``, ``eval_ema0.001/`` -> ``test_ema0.001/``, ``select/`` -> ``test_select/``."""
     return "test_select/" if prefix == "select/" else "test" + prefix.removeprefix("eval")
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
     """:data:`COLUMNS`, then the actor averages', the validation set's and the test set's
-    columns the rows hold (TrainConfig.actor_ema, validation_episodes, test_episodes),
+    columns the rows hold (``actor_ema``, validation_episodes, test_episodes),
     atomically."""
     extra = sorted({k for r in rows for k in r if k.startswith(("eval_ema", "val", "select/", "test"))})
     tmp = path.with_suffix(".tmp")

@@ -16,7 +16,7 @@ term ``-eps^2 / 2`` does not depend on mu or std once u is reparameterised), ``d
 d log_std = -1`` per component, and ``du / d log_std = std * eps`` (zero where the clamp to
 [LOG_STD_MIN, LOG_STD_MAX] is active). ``torch.min``'s gradient goes to the smaller critic,
 half to each on a tie, as autograd does; each critic's backward pass takes only the rows
-whose gradient it gets. The products run on the BLAS ``TrainConfig.gemm`` picks
+whose gradient it gets. The products run on the BLAS ``gemm`` picks
 (trainer/gemm.py). ``BF16Linear`` layers run their backward GEMMs
 in bfloat16 too, as autograd does through their casts.
 

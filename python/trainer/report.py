@@ -78,7 +78,7 @@ them); the :func:`policy_table` covers the runs that have them."""
 
 POLICY_PREFIXES = ("eval_ema", "select/")
 """Column prefixes of the policies beside the training actor: its weight averages
-(TrainConfig.actor_ema) and the validation-selected policy (validation_episodes)."""
+(``actor_ema``) and the validation-selected policy (validation_episodes)."""
 
 
 def _test_cell(runs, prefix: str) -> str:
@@ -119,10 +119,10 @@ def policy_table(groups) -> str:
             lines.append(f"| {task} | {algo.upper()}-{method} | {name} | {len(have)} | {sr.mean():.1f}{std} | {last5:.1f} | {test} |")
     if len(lines) == 2:
         return ""
-    lines += ["", "Policies beside the training actor (TrainConfig.actor_ema, validation_episodes), over the seeds that "
+    lines += ["", "Policies beside the training actor (``actor_ema``, validation_episodes), over the seeds that "
               "evaluated each; the validation-selected policy's last 5 are those of the running selection at each evaluation."]
     if tested:
-        lines.append("Test set: the final policies once on TrainConfig.test_episodes episodes of their own seed (test_seed), "
+        lines.append("Test set: the final policies once on ``test_episodes`` episodes of their own seed (test_seed), "
                      "after the last epoch.")
     return "\n".join(lines)
 

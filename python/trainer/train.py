@@ -144,13 +144,13 @@ class Trainer:
 
     def candidates(self) -> list[tuple[str, nn.Module | None]]:
         """(column prefix, actor) of every policy an evaluation runs: the training actor
-        (``eval/``, actor None) and each TrainConfig.actor_ema average (``eval_ema<rate>/``)."""
+        (``eval/``, actor None) and each ``actor_ema`` average (``eval_ema<rate>/``)."""
         return [("eval/", None), *((ema_prefix(r), e) for r, e in zip(self.cfg.eval.actor_ema, self.agent.actor_emas))]
 
     def evaluate(self) -> dict:
         """The evaluation columns of a row: each candidate's on the evaluation set and, with a
         validation set, on that (``val...`` columns); the validation set's best candidate so
-        far becomes the selected policy (TrainConfig.validation_episodes), whose
+        far becomes the selected policy (``validation_episodes``), whose
         evaluation-set numbers fill the ``select/...`` columns."""
         out: dict = {}
         for prefix, actor in self.candidates():
@@ -177,7 +177,7 @@ class Trainer:
 
     def write_snapshot(self, prefix: str, actor: nn.Module | None) -> None:
         """Writes candidate ``actor`` (None: the training actor) of this epoch to
-        ``snapshots/e<epoch>_<policy>.safetensors`` (TrainConfig.snapshots)."""
+        ``snapshots/e<epoch>_<policy>.safetensors`` (``snapshots``)."""
         name = policy_name(prefix)
         folder = self.dir / "snapshots"
         folder.mkdir(exist_ok=True)
@@ -353,7 +353,7 @@ class Trainer:
         return self.rows[-1] if self.rows else {}
 
     def test(self) -> None:
-        """Every policy once on the test set (TrainConfig.test_episodes): the actor
+        """Every policy once on the test set (``test_episodes``): the actor
         (``test/``), each average (``test_ema<rate>/``) and the selected policy
         (``test_select/``), into the last row; the set's draws into ``eval_set.json``.
         Deterministic policies on fixed draws, so a rerun (``--resume`` of a finished run)

@@ -19,7 +19,7 @@ BATCH = 64
 
 @pytest.fixture(autouse=True)
 def one_thread():
-    """One torch thread, as training runs (TrainConfig.threads): on a busy machine two
+    """One torch thread, as training runs (``threads``): on a busy machine two
     OpenMP threads make these small products ~100x slower."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
