@@ -38,16 +38,18 @@ def episode(env, seed: int, i: int) -> dict:
     return env.episode
 
 
-def run_prm(task: int, draws: list[int], seed: int, samples: int, k: int, success_radius: float) -> dict:
+def run_prm(config, draws: list[int], seed: int, samples: int, k: int) -> dict:
+    """PRM on each draw of the env ``config`` (a ``silp.EnvConfig``); a found path is
+    stepped without the episode limit."""
     import silp
 
-    env = silp.Env(task=task, max_steps=100_000, success_radius=success_radius)
+    env = silp.Env(seed=seed, config=config.replace(max_steps=100_000))
     times, found, reached, outcomes = [], 0, 0, {}
     n = len(draws)
     for i in draws:
         ep = episode(env, seed, i)
         t0 = time.perf_counter()
-        r = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=samples, k=k, seed=i)
+        r = silp.prm_plan(ep["start_joints"], ep["obstacle"], ep["goal"], samples=samples, k=k, seed=i, env=config)
         times.append(time.perf_counter() - t0)
         outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
         if r["outcome"] != "found":
@@ -62,7 +64,8 @@ def run_prm(task: int, draws: list[int], seed: int, samples: int, k: int, succes
             "success_rate": reached / n, "found_rate": found / n, "outcomes": outcomes}
 
 
-def run_policy(actor_path: Path, task: int, draws: list[int], seed: int, max_steps: int, success_radius: float) -> dict:
+def run_policy(actor_path: Path, config, draws: list[int], seed: int) -> dict:
+    """The deterministic actor on each draw of the env ``config`` (a ``silp.EnvConfig``)."""
     import torch
 
     import silp
@@ -70,7 +73,8 @@ def run_policy(actor_path: Path, task: int, draws: list[int], seed: int, max_ste
 
     torch.set_num_threads(1)
     actor = load_actor(actor_path)
-    env = silp.Env(task=task, max_steps=max_steps, success_radius=success_radius)
+    env = silp.Env(seed=seed, config=config)
+    max_steps = config.max_steps
     times, successes, steps = [], 0, []
     n = len(draws)
     for i in draws:
@@ -102,31 +106,43 @@ def markdown(res: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="silp-train planning-time", description=__doc__.splitlines()[0])
     ap.add_argument("--actor", type=Path, required=True, help="actor.safetensors of a trained run")
-    ap.add_argument("--task", type=int, default=2, choices=(1, 2, 3))
+    ap.add_argument("--task", default="2", help="1, 2, 3, or task2-wide / task3-wide (the first reading)")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=12345, help="episode seed (default: the trainer's eval_seed)")
     ap.add_argument("--samples", type=int, default=PLANNING_TIME["prm_samples"], help="PRM roadmap size (default: 100, the paper's)")
     ap.add_argument("--k", type=int, default=10, help="PRM neighbours per node")
     ap.add_argument("--max-steps", type=int, default=100, help="policy episode limit T")
     ap.add_argument("--success-radius", type=float, default=DEFAULT_SUCCESS_RADIUS)
+    ap.add_argument("--workspace-exit", default="collision", help="collision or stay, as the actor was trained")
+    ap.add_argument("--collision-handling", default="store", help="store, skip, terminate or in-step, as the actor was trained")
     ap.add_argument("--all-draws", action="store_true", help="the first EPISODES draws, reachable or not (default: reachable ones only)")
     ap.add_argument("--out", type=Path, default=None, help="JSON output (default: planning_time.json beside the actor)")
     a = ap.parse_args(argv)
     if min(a.episodes, a.samples, a.max_steps) < 1:
         print("silp-train planning-time: --episodes, --samples and --max-steps must be at least 1", file=sys.stderr)
         return 2
+    import silp
     from trainer.checkpoint import CheckpointError
-
     from trainer.evaluate import reachable_draws
 
-    draws = list(range(a.episodes)) if a.all_draws else list(reachable_draws(a.task, a.episodes, a.seed)[0])
+    task = int(a.task) if a.task.isdigit() else a.task
     try:
-        policy = run_policy(a.actor, a.task, draws, a.seed, a.max_steps, a.success_radius)
+        config = silp.EnvConfig(
+            task, max_steps=a.max_steps, success_radius=a.success_radius, workspace_exit=a.workspace_exit,
+            collision_handling=a.collision_handling,
+        )
+    except silp.SilpError as e:
+        print(f"silp-train planning-time: {e}", file=sys.stderr)
+        return 2
+    draws = list(range(a.episodes)) if a.all_draws else list(reachable_draws(config.task, a.episodes, a.seed)[0])
+    try:
+        policy = run_policy(a.actor, config, draws, a.seed)
     except CheckpointError as e:
         print(f"silp-train planning-time: {e}", file=sys.stderr)
         return 2
-    prm = run_prm(a.task, draws, a.seed, a.samples, a.k, a.success_radius)
-    res = {"task": a.task, "episodes": a.episodes, "seed": a.seed, "max_steps": a.max_steps, "success_radius": a.success_radius,
+    prm = run_prm(config, draws, a.seed, a.samples, a.k)
+    res = {"task": task, "episodes": a.episodes, "seed": a.seed, "max_steps": a.max_steps, "success_radius": a.success_radius,
+           "workspace_exit": config.workspace_exit, "collision_handling": config.collision_handling,
            "reachable_only": not a.all_draws, "draws": draws, "prm": prm, "policy": policy, "paper": PLANNING_TIME}
     out = a.out or a.actor.parent / "planning_time.json"
     out.parent.mkdir(parents=True, exist_ok=True)

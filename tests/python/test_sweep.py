@@ -309,6 +309,20 @@ def test_planning_time_uses_the_evaluation_episodes(local_sweep, tmp_path):
     assert json.loads((tmp_path / "pt_all.json").read_text())["draws"] == list(range(8))
     md = (tmp_path / "pt.md").read_text()
     assert "| pure PRM, 100 samples |" in md and "| 18.988 |" in md and "learned policy" in md
+    # the env settings reach the policy's episodes: the first reading, as the evaluator sees it
+    wide = cli("planning-time", "--actor", str(actor), "--episodes", "8", "--task", "task2-wide", "--max-steps", "20",
+               "--success-radius", "0.6", "--collision-handling", "in-step", "--workspace-exit", "stay", "--out", str(tmp_path / "w.json"))
+    assert wide.returncode == 0, wide.stderr
+    res = json.loads((tmp_path / "w.json").read_text())
+    config = silp.EnvConfig("task2-wide", max_steps=20, success_radius=0.6, collision_handling="in-step", workspace_exit="stay")
+    evaluator = Evaluator(config, 8, 12345, reachable_only=True)
+    assert (res["task"], res["collision_handling"], res["workspace_exit"]) == ("task2-wide", "in-step", "stay")
+    assert res["draws"] == list(evaluator.draws)
+    with torch.no_grad():
+        ev = evaluator(lambda o: net(torch.as_tensor(o, dtype=torch.float32)).numpy().astype("float64"))
+    assert res["policy"]["success_rate"] == ev["eval/success_rate"]
+    bad = cli("planning-time", "--actor", str(actor), "--workspace-exit", "bounce", "--out", str(tmp_path / "bad.json"))
+    assert bad.returncode == 2 and "workspace_exit" in bad.stderr and not (tmp_path / "bad.json").exists()
 
 
 def test_iqm_and_its_bootstrap_interval():
