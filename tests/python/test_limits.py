@@ -5,7 +5,6 @@ Every integer argument is swept over {0, 1, limit, limit + 1, 2**31, 2**63, 2**6
 ``InvalidConfigError``, and nothing panics, aborts or allocates without limit.
 """
 
-import os
 import signal
 import subprocess
 import sys
