@@ -91,8 +91,8 @@ class EvalConfig:
     """Dynamic scenario: static, obstacle-jump, goal-jump, jump, obstacle-drift, goal-drift."""
     safety_filter: bool = False
     """Pass every action through the QP safety filter."""
-    safety_margin: float = 0.02
-    """Safety filter clearance (m)."""
+    safety_margin: float | None = None
+    """Safety filter clearance (m; default 0.02); needs --safety-filter."""
 
 
 def eval_main(argv: list[str] | None = None) -> int:

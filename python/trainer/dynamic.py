@@ -39,7 +39,7 @@ def evaluate(policy, task: int, scenario: str, safety: bool, episodes: int, seed
     import silp
     from trainer.rollout import run_episodes
 
-    venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, scenario=scenario, safety_filter=safety, safety_margin=margin)
+    venv = silp.VecEnv(task=task, num_envs=episodes, seed=seed, scenario=scenario, safety_filter=safety, safety_margin=margin if safety else None)
     t0 = time.perf_counter()
     e = run_episodes(venv, seed, policy.act)
     wall = time.perf_counter() - t0
@@ -170,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
         first = next(iter(policies.values()))
         for s in scenarios:
             silp.record_mcap(str(args.out / f"{s}.mcap"), first.act, task=args.task, episodes=min(args.mcap_episodes, args.episodes),
-                             seed=args.seed, scenario=s, safety_filter=filters[-1], safety_margin=args.safety_margin)
+                             seed=args.seed, scenario=s, safety_filter=filters[-1],
+                             safety_margin=args.safety_margin if filters[-1] else None)
     print(f"wrote {args.out}/dynamic.json, dynamic.md" + (", trajectories.png" if (args.out / "trajectories.png").exists() else "")
           + (", <scenario>.mcap" if args.mcap_episodes else ""))
     return 0

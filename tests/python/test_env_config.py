@@ -38,6 +38,17 @@ def test_to_dict_replace_pickle_and_repr_round_trip():
     assert "urdf" not in repr(c)  # unset settings are left out
     with pytest.raises(silp.InvalidConfigError, match="max_steps"):
         c.replace(max_steps=0)
+    off = c.replace(safety_filter=False)  # turning the filter off drops its margin
+    assert not off.safety_filter and off.safety_margin is None
+    assert off.replace(safety_filter=True).safety_margin == 0.02
+
+
+def test_a_safety_margin_without_the_filter_is_refused():
+    for make in (silp.EnvConfig, silp.Env, lambda **k: silp.VecEnv(num_envs=2, **k)):
+        with pytest.raises(silp.InvalidConfigError, match="safety_filter=True"):
+            make(safety_margin=0.05)
+    with pytest.raises(silp.InvalidConfigError, match="safety_filter=True"):
+        silp.EnvConfig(safety_filter=True, safety_margin=0.05).replace(safety_filter=False, safety_margin=0.05)
 
 
 @pytest.mark.parametrize(

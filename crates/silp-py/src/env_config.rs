@@ -40,7 +40,7 @@ impl PyEnvConfig {
     ///         "jump", "obstacle-drift" or "goal-drift": how the obstacle/goal move.
     ///     safety_filter: pass every action through the QP safety filter (default off).
     ///     safety_margin: the filter's clearance to the obstacle and the table (m, default
-    ///         0.02); read only with safety_filter on.
+    ///         0.02); only with safety_filter=True (an InvalidConfigError otherwise).
     ///     workspace_exit: what a motion that would take the TCP out of the workspace
     ///         (touching nothing) does: "collision" (-10, stepped back; the default) or
     ///         "stay" (refused: the arm stays, the usual -|ee - g|, not a collision).
@@ -70,6 +70,13 @@ impl PyEnvConfig {
         collision_handling: Option<&str>,
     ) -> PyResult<Self> {
         let d = EnvConfig::default();
+        if safety_margin.is_some() && !safety_filter {
+            return Err(silp_err(
+                "InvalidConfigError",
+                "safety_margin is the safety filter's clearance; pass safety_filter=True with it"
+                    .into(),
+            ));
+        }
         let inner = EnvConfig {
             task: task.map(parse_task).transpose()?.unwrap_or(d.task),
             max_steps: max_steps.unwrap_or(d.max_steps),
@@ -208,12 +215,17 @@ impl PyEnvConfig {
         Ok(d)
     }
 
-    /// A copy with the given settings changed (checked like the constructor's).
+    /// A copy with the given settings changed (checked like the constructor's); turning
+    /// the safety filter off drops its margin.
     #[pyo3(signature = (**changes))]
     fn replace(&self, py: Python<'_>, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let d = self.to_dict(py)?;
         if let Some(c) = changes {
             d.update(c.as_mapping())?;
+            let margin_given = c.contains("safety_margin")?;
+            if !d.as_any().get_item("safety_filter")?.is_truthy()? && !margin_given {
+                d.set_item("safety_margin", py.None())?;
+            }
         }
         construct(py, None, Some(&d))
     }

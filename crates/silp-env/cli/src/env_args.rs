@@ -43,9 +43,10 @@ pub struct EnvArgs {
     /// Pass every action through the QP safety filter.
     #[arg(long)]
     pub safety_filter: bool,
-    /// Safety filter clearance to the obstacle and table (m).
-    #[arg(long, default_value_t = SafetyFilterConfig::default().margin)]
-    pub safety_margin: f64,
+    /// Safety filter clearance to the obstacle and table (m) [default: 0.02]; needs
+    /// --safety-filter.
+    #[arg(long, requires = "safety_filter")]
+    pub safety_margin: Option<f64>,
     /// A motion out of the workspace: collision (-10, the default) or stay (refused).
     #[arg(long, value_parser = parse::<WorkspaceExit>, default_value = "collision")]
     pub workspace_exit: WorkspaceExit,
@@ -71,8 +72,10 @@ impl EnvArgs {
             urdf: self.urdf.clone(),
             recovery_tries: self.recovery_tries.unwrap_or(d.recovery_tries),
             scenario: Scenario::of(self.scenario),
-            safety_filter: self.safety_filter.then_some(SafetyFilterConfig {
-                margin: self.safety_margin,
+            safety_filter: self.safety_filter.then(|| SafetyFilterConfig {
+                margin: self
+                    .safety_margin
+                    .unwrap_or(SafetyFilterConfig::default().margin),
                 ..SafetyFilterConfig::default()
             }),
             workspace_exit: self.workspace_exit,
@@ -137,5 +140,18 @@ mod tests {
         assert_eq!(c.safety_filter.map(|f| f.margin), Some(0.05));
         assert_eq!(c.workspace_exit, WorkspaceExit::Stay);
         assert_eq!(c.collision_handling, CollisionHandling::Terminate);
+    }
+
+    #[test]
+    fn a_margin_without_the_filter_is_refused() {
+        let err = Cli::try_parse_from(["t", "--task", "2", "--safety-margin", "0.05"])
+            .err()
+            .map(|e| e.kind());
+        assert_eq!(err, Some(clap::error::ErrorKind::MissingRequiredArgument));
+        let on = config(&["--task", "2", "--safety-filter"]);
+        assert_eq!(
+            on.safety_filter.map(|f| f.margin),
+            Some(SafetyFilterConfig::default().margin)
+        );
     }
 }
