@@ -29,13 +29,11 @@ UpdateImpl = Literal["auto", "manual", "autograd"]
 GemmBackend = Literal["auto", "torch", "openblas"]
 PrmStart = Literal["start", "final", "both"]
 SelectBy = Literal["success", "clean_success"]
-"""The choices of each string setting: its type, so ``--help`` lists them and the parser
-refuses any other; the tuples below are the same choices for messages."""
+"""The choices of each string setting: its type, so ``--help`` lists them, the parser
+refuses any other and :meth:`TrainConfig.validate` checks them (:data:`CHOICES`)."""
 
-ALGOS, METHODS, HINDSIGHT, PRECISIONS, FILTER_RETURNS = (typing.get_args(t) for t in (Algo, Method, Hindsight, Precision, FilterReturn))
-WORKSPACE_EXITS, COLLISION_HANDLINGS, RANDOM_ACTIONS = (typing.get_args(t) for t in (WorkspaceExit, CollisionHandling, RandomActions))
-OBSTACLE_REGIONS, UPDATE_IMPLS, GEMM_BACKENDS = (typing.get_args(t) for t in (ObstacleRegion, UpdateImpl, GemmBackend))
-PRM_STARTS, SELECT_BY = typing.get_args(PrmStart), typing.get_args(SelectBy)
+ALGOS, METHODS, GEMM_BACKENDS = typing.get_args(Algo), typing.get_args(Method), typing.get_args(GemmBackend)
+"""The same choices as tuples, for the sweep's and the BLAS selector's messages."""
 
 
 LEGACY = {
@@ -147,7 +145,7 @@ def _from_json_value(name: str, value: Any, hint: Any) -> Any:
         (hint,) = [a for a in args if a is not type(None)]
         args = typing.get_args(hint)
     if typing.get_origin(hint) is Literal:
-        if not any(type(value) is type(v) and value == v for v in typing.get_args(hint)):
+        if not _is_choice(value, typing.get_args(hint)):
             raise ConfigError(f"config setting {name} must be one of {', '.join(map(str, typing.get_args(hint)))}, got {value!r}")
         return value
     if typing.get_origin(hint) is tuple:
@@ -452,6 +450,17 @@ SETTINGS: dict[str, tuple[str, str]] = {
     "algo": ("algo", "name"), "method": ("method", "name"),
 }
 """Each setting's flat name (command line, ``config.json``) -> (section, attribute)."""
+CHOICES: dict[str, tuple] = {
+    name: typing.get_args(hint)
+    for name, (section, attr) in SETTINGS.items()
+    if typing.get_origin(hint := typing.get_type_hints(SECTION_TYPES[section])[attr]) is Literal
+}
+"""The valid values of every setting typed as a ``Literal`` (algo, method, task, ...)."""
+
+
+def _is_choice(value: Any, choices: tuple) -> bool:
+    """Whether ``value`` is one of ``choices``, of the same type (``True`` is not task 1)."""
+    return any(type(value) is type(c) and value == c for c in choices)
 
 
 CLI_STYLE = (tyro.conf.OmitArgPrefixes,)
@@ -553,36 +562,15 @@ class TrainConfig:
         for name, v in flat.items():
             if isinstance(v, float) and not math.isfinite(v):
                 raise ConfigError(f"{name} must be finite, got {v}")
-        if self.algo.name not in ALGOS:
-            raise ConfigError(f"unknown algo {self.algo.name!r}; valid: {', '.join(ALGOS)}")
-        if self.method.name not in METHODS:
-            raise ConfigError(f"unknown method {self.method.name!r}; valid: {', '.join(METHODS)}")
-        if self.env.task not in (1, 2, 3):
-            raise ConfigError(f"unknown task {self.env.task!r}; valid: 1, 2, 3")
-        if self.method.silp_strategy not in HINDSIGHT:
-            raise ConfigError(f"unknown silp_strategy {self.method.silp_strategy!r}; valid: {', '.join(HINDSIGHT)}")
-        if self.method.q_filter_return not in FILTER_RETURNS:
-            raise ConfigError(f"unknown q_filter_return {self.method.q_filter_return!r}; valid: {', '.join(FILTER_RETURNS)}")
-        if self.env.workspace_exit not in WORKSPACE_EXITS:
-            raise ConfigError(f"unknown workspace_exit {self.env.workspace_exit!r}; valid: {', '.join(WORKSPACE_EXITS)}")
-        if self.env.collision_handling not in COLLISION_HANDLINGS:
-            raise ConfigError(f"unknown collision_handling {self.env.collision_handling!r}; valid: {', '.join(COLLISION_HANDLINGS)}")
+            choices = CHOICES.get(name)
+            if choices is not None and not _is_choice(v, choices):
+                raise ConfigError(f"unknown {name} {v!r}; valid: {', '.join(map(str, choices))}")
         if self.run.run_name and (Path(self.run.run_name).name != self.run.run_name or self.run.run_name in (".", "..")):
             raise ConfigError(f"run_name must be a plain folder name inside --out, got {self.run.run_name!r}")
-        if self.algo.random_actions not in RANDOM_ACTIONS:
-            raise ConfigError(f"unknown random_actions {self.algo.random_actions!r}; valid: {', '.join(RANDOM_ACTIONS)}")
-        if self.env.obstacle_region not in OBSTACLE_REGIONS:
-            raise ConfigError(f"unknown obstacle_region {self.env.obstacle_region!r}; valid: {', '.join(OBSTACLE_REGIONS)}")
         if self.env.obstacle_region == "wide" and self.env.task == 1:
             raise ConfigError("obstacle_region wide is a variant of Tasks 2 and 3; Task 1 has its own obstacle region")
-        if self.run.update_impl not in UPDATE_IMPLS:
-            raise ConfigError(f"unknown update_impl {self.run.update_impl!r}; valid: {', '.join(UPDATE_IMPLS)}")
         if self.run.update_impl == "manual" and not manual_supported(self):
             raise ConfigError("update_impl manual covers plain critics only (no critic_layer_norm)")
-        if self.run.gemm not in GEMM_BACKENDS:
-            raise ConfigError(f"unknown gemm {self.run.gemm!r}; valid: {', '.join(GEMM_BACKENDS)}")
-        if self.algo.matmul_precision not in PRECISIONS:
-            raise ConfigError(f"unknown matmul_precision {self.algo.matmul_precision!r}; valid: {', '.join(PRECISIONS)}")
         if not self.algo.hidden or any(int(h) < 1 for h in self.algo.hidden):
             raise ConfigError(f"hidden needs at least one layer, each of at least 1 unit, got {list(self.algo.hidden)}")
         for f in ("epochs", "episodes_per_epoch", "batch_size", "max_steps", "eval_every", "eval_episodes", "checkpoint_every",
@@ -595,8 +583,6 @@ class TrainConfig:
                 raise ConfigError(f"{f} must be a finite radius > 0 (metres), got {v}")
         if self.method.prm_demos < 0:
             raise ConfigError(f"prm_demos must be >= 0 (PRM samples; 0 is off), got {self.method.prm_demos}")
-        if self.method.prm_demos_from not in PRM_STARTS:
-            raise ConfigError(f"unknown prm_demos_from {self.method.prm_demos_from!r}; valid: {', '.join(PRM_STARTS)}")
         if not self.method.prm_demos_filter and not self.method.prm_demos:
             raise ConfigError("prm_demos_filter off (--no-prm-demos-filter) needs PRM demos: set --prm-demos N (samples)")
         if self.method.prm_demos and self.method.name != "silp":
@@ -628,8 +614,6 @@ class TrainConfig:
             raise ConfigError(f"actor_ema rates must be distinct and in (0, 1], got {list(self.eval.actor_ema)}")
         if self.eval.validation_episodes < 0:
             raise ConfigError(f"validation_episodes must be >= 0 (0 is off), got {self.eval.validation_episodes}")
-        if self.eval.select_by not in SELECT_BY:
-            raise ConfigError(f"unknown select_by {self.eval.select_by!r}; valid: {', '.join(SELECT_BY)}")
         if self.eval.select_by != "success" and not self.eval.validation_episodes:
             raise ConfigError("select_by ranks the candidates on the validation set; pass --validation-episodes N")
         if self.eval.validation_episodes and self.eval.validation_seed == self.eval.eval_seed:

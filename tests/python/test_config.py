@@ -40,3 +40,12 @@ def test_the_command_line_names_settings_flat_and_groups_them():
     assert cfg.replace(task=2, algo="sac", her_k=4, eval_episodes=100) == TrainConfig()
     with pytest.raises(SystemExit):
         tyro.cli(TrainConfig, args=["--env.task", "3"], config=CLI_STYLE)
+
+
+@pytest.mark.parametrize(("name", "bad"), [("algo", "ppo"), ("task", 4), ("task", True), ("select_by", "reward"), ("gemm", "mkl")])
+def test_validate_checks_every_choice_from_its_type(name, bad):
+    """Configs built in code get the parser's choice check too (``CHOICES``, from the
+    ``Literal`` types); ``True`` is not task 1."""
+    with pytest.raises(ConfigError, match=f"unknown {name} {bad!r}; valid: "):
+        TrainConfig.of(**{name: bad}).validate()
+    TrainConfig.of(task=1, algo="ddpg", select_by="clean_success", validation_episodes=5, gemm="torch").validate()
