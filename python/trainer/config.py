@@ -136,7 +136,7 @@ is allocated (the env's own bounds are ``silp.MAX_*``)."""
 
 def _from_json_value(name: str, value: Any, hint: Any) -> Any:
     """``value`` read from JSON as the field ``name`` of type ``hint`` (int, float, bool, str,
-    Path, a ``Literal`` of choices, ``X | None``, ``tuple[X, ...]``), or a ``ConfigError``
+    Path, ``X | None``, ``tuple[X, ...]``; a ``Literal`` passes as is, for ``validate``), or a ``ConfigError``
     naming the field."""
     args = typing.get_args(hint)
     if type(None) in args:
@@ -145,9 +145,7 @@ def _from_json_value(name: str, value: Any, hint: Any) -> Any:
         (hint,) = [a for a in args if a is not type(None)]
         args = typing.get_args(hint)
     if typing.get_origin(hint) is Literal:
-        if not _is_choice(value, typing.get_args(hint)):
-            raise ConfigError(f"config setting {name} must be one of {', '.join(map(str, typing.get_args(hint)))}, got {value!r}")
-        return value
+        return value  # TrainConfig.validate checks the choice (CHOICES)
     if typing.get_origin(hint) is tuple:
         if not isinstance(value, list):
             raise ConfigError(f"config setting {name} must be a list, got {value!r}")

@@ -105,7 +105,8 @@ class PrmDemos:
         self.cfg = cfg
         # No step limit but the path's own length: a path longer than an episode still
         # teaches each of its steps.
-        self.env = silp.Env(config=cfg.env_config().replace(max_steps=1_000_000))
+        self.env_config = cfg.env_config()
+        self.env = silp.Env(config=self.env_config.replace(max_steps=1_000_000))
         self.paths_found = 0
         self.paths_kept = 0
 
@@ -117,7 +118,7 @@ class PrmDemos:
             for j, t in enumerate(starts):
                 s0 = e.visited[t, i]
                 roadmap = silp.split_seed(seed + j, int(i))
-                plan = silp.prm_plan(s0[JOINTS], s0[OBSTACLE], s0[GOAL], samples=self.cfg.method.prm_demos, seed=roadmap, env=self.env.config)
+                plan = silp.prm_plan(s0[JOINTS], s0[OBSTACLE], s0[GOAL], samples=self.cfg.method.prm_demos, seed=roadmap, env=self.env_config)
                 if plan["outcome"] != "found":
                     continue
                 self.paths_found += 1

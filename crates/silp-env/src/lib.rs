@@ -27,6 +27,7 @@ mod collision_handling;
 #[cfg(feature = "policy")]
 mod dense;
 mod env;
+mod env_settings;
 mod error;
 #[cfg(feature = "mcap")]
 pub mod mcap_log;
@@ -51,6 +52,7 @@ pub use env::{
     ActionMode, EnvConfig, FilterStats, ReachEnv, StepInfo, ACTION_MODE_NAMES, MAX_EPISODE_STEPS,
     MAX_RECOVERY_TRIES,
 };
+pub use env_settings::EnvSettings;
 pub use error::{EnvError, Result};
 #[cfg(feature = "policy")]
 pub use policy::NativePolicy;

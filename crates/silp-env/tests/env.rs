@@ -1,7 +1,7 @@
 use proptest::prelude::*;
 use silp_env::{
-    distance, ActionMode, CollisionHandling, EnvConfig, EnvError, ReachEnv, RewardConfig, TaskId,
-    VecEnv, WorkspaceExit, WORKSPACE,
+    distance, ActionMode, CollisionHandling, EnvConfig, EnvError, EnvSettings, ReachEnv,
+    RewardConfig, TaskId, VecEnv, WorkspaceExit, WORKSPACE,
 };
 
 /// A reproducible action in [−1, 1]^3 from a linear congruential stream.
@@ -512,4 +512,54 @@ fn action_mode_names_round_trip_and_unknown_ones_list_the_valid() {
     );
     let e = "wrap".parse::<ActionMode>().unwrap_err().to_string();
     assert_eq!(e, "unknown action_mode \"wrap\"; valid: clip, strict");
+}
+
+#[test]
+fn env_settings_fill_the_defaults_and_refuse_a_margin_without_the_filter() {
+    assert_eq!(
+        EnvSettings::default().build().unwrap(),
+        EnvConfig::default()
+    );
+    let c = EnvSettings {
+        max_steps: Some(40),
+        safety_filter: true,
+        safety_margin: Some(0.05),
+        ..EnvSettings::default()
+    }
+    .build()
+    .unwrap();
+    assert_eq!(c.max_steps, 40);
+    assert_eq!(c.safety_filter.map(|f| f.margin), Some(0.05));
+    let e = EnvSettings {
+        safety_margin: Some(0.05),
+        ..EnvSettings::default()
+    }
+    .build()
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            EnvError::InvalidConfig {
+                field: "safety_margin",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = EnvSettings {
+        max_steps: Some(0),
+        ..EnvSettings::default()
+    }
+    .build()
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            EnvError::InvalidConfig {
+                field: "max_steps",
+                ..
+            }
+        ),
+        "{e}"
+    );
 }

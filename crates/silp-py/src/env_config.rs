@@ -7,7 +7,7 @@
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use silp_env::{EnvConfig, RewardConfig, SafetyFilterConfig, Scenario};
+use silp_env::{EnvConfig, EnvSettings};
 
 use crate::env::parse_task;
 use crate::errors::{env_err, silp_err};
@@ -69,38 +69,22 @@ impl PyEnvConfig {
         workspace_exit: Option<&str>,
         collision_handling: Option<&str>,
     ) -> PyResult<Self> {
-        let d = EnvConfig::default();
-        if safety_margin.is_some() && !safety_filter {
-            return Err(silp_err(
-                "InvalidConfigError",
-                "safety_margin is the safety filter's clearance; pass safety_filter=True with it"
-                    .into(),
-            ));
-        }
-        let inner = EnvConfig {
-            task: task.map(parse_task).transpose()?.unwrap_or(d.task),
-            max_steps: max_steps.unwrap_or(d.max_steps),
-            reward: RewardConfig {
-                success_radius: success_radius.unwrap_or(d.reward.success_radius),
-                ..d.reward
-            },
-            action_mode: parse_or(action_mode, d.action_mode)?,
+        let inner = EnvSettings {
+            task: task.map(parse_task).transpose()?,
+            max_steps,
+            success_radius,
+            action_mode: parse(action_mode)?,
             tool_length,
             urdf,
-            recovery_tries: recovery_tries.unwrap_or(d.recovery_tries),
-            scenario: match scenario {
-                Some(s) => Scenario::of(s.parse().map_err(env_err)?),
-                None => d.scenario,
-            },
-            workspace_exit: parse_or(workspace_exit, d.workspace_exit)?,
-            collision_handling: parse_or(collision_handling, d.collision_handling)?,
-            safety_filter: safety_filter.then(|| SafetyFilterConfig {
-                margin: safety_margin.unwrap_or(SafetyFilterConfig::default().margin),
-                ..SafetyFilterConfig::default()
-            }),
-            workspace: d.workspace,
-        };
-        inner.validate().map_err(env_err)?;
+            recovery_tries,
+            scenario: parse(scenario)?,
+            safety_filter,
+            safety_margin,
+            workspace_exit: parse(workspace_exit)?,
+            collision_handling: parse(collision_handling)?,
+        }
+        .build()
+        .map_err(env_err)?;
         Ok(Self { inner })
     }
 
@@ -259,14 +243,9 @@ impl PyEnvConfig {
     }
 }
 
-/// `s` parsed, or `default` when `s` is None.
-fn parse_or<T: std::str::FromStr<Err = silp_env::EnvError>>(
-    s: Option<&str>,
-    default: T,
-) -> PyResult<T> {
-    s.map(|s| s.parse().map_err(env_err))
-        .transpose()
-        .map(|v| v.unwrap_or(default))
+/// `s` parsed, or None when `s` is None.
+fn parse<T: std::str::FromStr<Err = silp_env::EnvError>>(s: Option<&str>) -> PyResult<Option<T>> {
+    s.map(|s| s.parse().map_err(env_err)).transpose()
 }
 
 /// `EnvConfig(task, **settings)` called as from Python, so that pyo3 checks the keywords

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use silp_env::{
-    ActionMode, CollisionHandling, EnvConfig, EnvError, RewardConfig, SafetyFilterConfig, Scenario,
-    ScenarioKind, TaskId, WorkspaceExit,
+    ActionMode, CollisionHandling, EnvConfig, EnvError, EnvSettings, ScenarioKind, TaskId,
+    WorkspaceExit,
 };
 
 fn parse<T: std::str::FromStr<Err = EnvError>>(s: &str) -> Result<T, EnvError> {
@@ -57,37 +57,31 @@ pub struct EnvArgs {
 }
 
 impl EnvArgs {
-    /// The settings as an [`EnvConfig`] (validated where the env is built).
-    pub fn config(&self) -> EnvConfig {
-        let d = EnvConfig::default();
-        EnvConfig {
-            task: self.task,
-            max_steps: self.max_steps.unwrap_or(d.max_steps),
-            reward: RewardConfig {
-                success_radius: self.success_radius.unwrap_or(d.reward.success_radius),
-                ..d.reward
-            },
-            action_mode: self.action_mode,
+    /// The settings as a checked [`EnvConfig`].
+    pub fn config(&self) -> silp_env::Result<EnvConfig> {
+        EnvSettings {
+            task: Some(self.task),
+            max_steps: self.max_steps,
+            success_radius: self.success_radius,
+            action_mode: Some(self.action_mode),
             tool_length: self.tool_length,
             urdf: self.urdf.clone(),
-            recovery_tries: self.recovery_tries.unwrap_or(d.recovery_tries),
-            scenario: Scenario::of(self.scenario),
-            safety_filter: self.safety_filter.then(|| SafetyFilterConfig {
-                margin: self
-                    .safety_margin
-                    .unwrap_or(SafetyFilterConfig::default().margin),
-                ..SafetyFilterConfig::default()
-            }),
-            workspace_exit: self.workspace_exit,
-            collision_handling: self.collision_handling,
-            workspace: d.workspace,
+            recovery_tries: self.recovery_tries,
+            scenario: Some(self.scenario),
+            safety_filter: self.safety_filter,
+            safety_margin: self.safety_margin,
+            workspace_exit: Some(self.workspace_exit),
+            collision_handling: Some(self.collision_handling),
         }
+        .build()
     }
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, reason = "tests fail loudly on errors")]
 mod tests {
     use clap::Parser;
+    use silp_env::{RewardConfig, SafetyFilterConfig};
 
     use super::*;
 
@@ -101,6 +95,7 @@ mod tests {
         Cli::parse_from(std::iter::once("t").chain(args.iter().copied()))
             .env
             .config()
+            .unwrap()
     }
 
     #[test]

@@ -232,7 +232,7 @@ fn policy_rng(seed: u64, stream: u64) -> ChaCha8Rng {
 }
 
 fn rollout(args: &RolloutArgs) -> Result<()> {
-    let cfg = args.env.config();
+    let cfg = args.env.config()?;
     let mut native = match &args.policy {
         Policy::Actor(p) => Some(NativePolicy::load(p)?),
         _ => None,
