@@ -90,6 +90,12 @@ class Agent:
         self.target_entropy = float(cfg.algo.target_entropy)
         self.norm = Normalizer(OBS, cfg.algo.obs_norm, device)
         self.manual = None if not cfg.manual_update else ManualSAC(self) if self.sac else ManualDDPG(self)
+        self.generator = torch.Generator(device)
+        """Every random draw of the agent (SAC's exploration and reparameterisation noise).
+        It starts where torch's global generator stands after the networks' initialisation,
+        so a lone agent draws what it would have drawn from the global generator, and
+        several agents in one process (a population) draw independently of each other."""
+        self.generator.set_state(torch.get_rng_state() if device.type == "cpu" else torch.cuda.get_rng_state(device))
 
     # ---- acting -------------------------------------------------------------------------
     @torch.no_grad()
@@ -104,7 +110,7 @@ class Agent:
         if not explore:
             return self.actor(o).cpu().numpy().astype(np.float64)
         if self.sac:
-            a = self.actor.sample(o)[0].cpu().numpy().astype(np.float64)
+            a = self.actor.sample(o, self.generator)[0].cpu().numpy().astype(np.float64)
             return a
         a = self.actor(o).cpu().numpy().astype(np.float64)
         a = np.clip(a + rng.normal(0.0, self.cfg.algo.ddpg_noise, a.shape), -1.0, 1.0)
@@ -122,7 +128,7 @@ class Agent:
         """The critics' regression target ``r + gamma^k (1 - done) Q'(s', a')`` (soft, with
         ``-alpha log pi(a'|s')``, for SAC)."""
         if self.sac:
-            a2, logp2, _ = self.actor.sample(b.next_obs)
+            a2, logp2, _ = self.actor.sample(b.next_obs, self.generator)
             q_next = self.q_min(self.critics_target, b.next_obs, a2) - alpha * logp2
         else:
             assert self.actor_target is not None
@@ -147,7 +153,7 @@ class Agent:
 
         metrics = {"losses/critic": critic_loss.detach().item()}
         if self.sac:
-            a, logp, a_det = self.actor.sample(b.obs)
+            a, logp, a_det = self.actor.sample(b.obs, self.generator)
             j = alpha * logp - self.q_min(self.critics, b.obs, a)
         else:
             a_det = self.actor(b.obs)

@@ -26,14 +26,47 @@ SUBCOMMANDS = {
 """``silp-train NAME ...`` runs ``main(argv)`` of these modules; anything else is one training run."""
 
 
+def split_seeds(argv: list[str]) -> tuple[list[int] | None, list[str]]:
+    """``--seeds 0 1 2`` (or ``--seeds 0,1,2``) taken out of ``argv``: the seeds (None
+    without the flag) and the other arguments.
+
+    Raises:
+        ConfigError: no seeds, a seed that is not an integer, a seed twice, or ``--seed`` too.
+    """
+    if "--seeds" not in argv:
+        return None, argv
+    i = argv.index("--seeds")
+    j = i + 1
+    while j < len(argv) and not argv[j].startswith("--"):
+        j += 1
+    tokens = [t for a in argv[i + 1 : j] for t in a.split(",") if t]
+    rest = argv[:i] + argv[j:]
+    if not tokens:
+        raise ConfigError("--seeds needs at least one seed, e.g. --seeds 0 1 2")
+    try:
+        seeds = [int(t) for t in tokens]
+    except ValueError:
+        raise ConfigError(f"--seeds takes integers, got {' '.join(tokens)}") from None
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f"--seeds names a seed twice: {' '.join(tokens)}")
+    if any(a == "--seed" or a.startswith("--seed=") for a in rest) or "--seeds" in rest:
+        raise ConfigError("give either --seed S (one run) or --seeds once (a population), not both")
+    if any(a == "--run-name" or a.startswith("--run-name=") for a in rest):
+        raise ConfigError("--run-name names one run; a population's runs are named task{T}_{algo}_{method}_s{seed}")
+    return seeds, rest
+
+
 def train_main(argv: list[str] | None = None) -> int:
-    """``silp-train --task 2 --algo sac --method silp --seed 0 ...``, or ``silp-train sweep|report|planning-time|dynamic|diagnose ...``."""
+    """``silp-train --task 2 --algo sac --method silp --seed 0 ...`` (one run), ``silp-train
+    --seeds 0 1 2 ...`` (those runs as one population, trainer/population_trainer.py), or
+    ``silp-train sweep|report|planning-time|dynamic|diagnose ...``."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in SUBCOMMANDS:
         return importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:])
     try:
         preset, argv = split_preset(argv)
         default = preset_config(preset) if preset else None
+        seeds, argv = split_seeds(argv)
     except ConfigError as e:
         print(f"silp-train: {e}", file=sys.stderr)
         return 2
@@ -41,25 +74,28 @@ def train_main(argv: list[str] | None = None) -> int:
         TrainConfig, args=argv, default=default, config=CLI_STYLE,
         description="Train SAC/DDPG with baseline, HER, SILP or BC on a SILP task. "
         "--preset paper (the paper's method as written) or --preset best (ours) sets the starting values. "
+        "--seeds 0 1 2 ... instead of --seed trains those runs as one population in this process. "
         "Subcommands: silp-train sweep|report|planning-time|dynamic|diagnose --help.",
     )
     from trainer.checkpoint import CheckpointError
+    from trainer.population_trainer import PopulationTrainer
     from trainer.train import NanLossError, Trainer
 
+    cfgs = [cfg] if seeds is None else [cfg.replace(seed=s) for s in seeds]
     try:
-        last = Trainer(cfg).run()
+        lasts = [Trainer(cfg).run()] if seeds is None else PopulationTrainer(cfgs).run()
     except (ConfigError, CheckpointError, NanLossError) as e:
         print(f"silp-train: {e}", file=sys.stderr)
         return 2
-    except OSError as e:  # the run folder cannot be written
-        print(f"silp-train: cannot write the run folder {cfg.run_dir}: {e}", file=sys.stderr)
+    except OSError as e:  # a run folder cannot be written
+        print(f"silp-train: cannot write the run folder under {cfg.run.out}: {e}", file=sys.stderr)
         return 2
-    d = cfg.run_dir
-    keys = ["epoch", "env_steps", "updates", "wall_s", "eval/success_rate"] + [
-        k for k in last if k.startswith(("eval_ema", "select/", "test")) and k.endswith(("/success_rate", "/epoch", "/policy"))
-    ]
-    print(json.dumps({k: last.get(k) for k in keys}))
-    print(f"run folder: {d}  (metrics.csv, curves.png, actor.safetensors, checkpoint.pt{', policy.mcap' if cfg.run.mcap_episodes else ''})")
+    for c, last in zip(cfgs, lasts):
+        keys = ["epoch", "env_steps", "updates", "wall_s", "eval/success_rate"] + [
+            k for k in last if k.startswith(("eval_ema", "select/", "test")) and k.endswith(("/success_rate", "/epoch", "/policy"))
+        ]
+        print(json.dumps({k: last.get(k) for k in keys}))
+        print(f"run folder: {c.run_dir}  (metrics.csv, curves.png, actor.safetensors, checkpoint.pt{', policy.mcap' if c.run.mcap_episodes else ''})")
     return 0
 
 

@@ -34,7 +34,7 @@ from torch import nn
 
 from trainer.config import manual_supported
 from trainer.gemm import TORCH, Gemm
-from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, BF16Linear
+from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, BF16Linear, noise
 
 if TYPE_CHECKING:
     from trainer.agent import Agent, TensorBatch
@@ -267,7 +267,7 @@ class ManualSAC:
         ls_all = self.gemm.linear(h, actor.log_std.weight, actor.log_std.bias)
         log_std = ls_all.clamp(LOG_STD_MIN, LOG_STD_MAX)
         std_all = log_std.exp()
-        eps_all = torch.cat([torch.randn_like(mu_all[:n]), torch.randn_like(mu_all[n:])])
+        eps_all = torch.cat([noise(mu_all[:n], ag.generator), noise(mu_all[n:], ag.generator)])
         u = mu_all + std_all * eps_all
         a_all = torch.tanh(u)
         logp_all = (-0.5 * ((u - mu_all) / std_all) ** 2 - log_std - LOG_2PI_HALF).sum(-1)

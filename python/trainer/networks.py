@@ -73,6 +73,12 @@ def fold_goal_delta(first: nn.Linear) -> nn.Linear:
     return out
 
 
+def noise(like: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
+    """A standard normal tensor shaped like ``like`` drawn from ``generator`` (None: torch's
+    global generator): ``torch.randn_like`` with a generator."""
+    return torch.randn(like.shape, generator=generator, dtype=like.dtype, device=like.device)
+
+
 class Actor(nn.Module):
     """Deterministic (DDPG) or tanh-Gaussian (SAC) policy. ``forward`` gives the
     deterministic action ``tanh(mu(s))`` in both cases; that is what evaluation, the BC
@@ -92,15 +98,16 @@ class Actor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return torch.tanh(self.mu(self.body(self.pre(obs))))
 
-    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """SAC: a reparameterised sample, its log-probability (with the tanh correction of
-        Haarnoja et al. 2018, App. C), and the deterministic action."""
+        Haarnoja et al. 2018, App. C), and the deterministic action; the noise is drawn from
+        ``generator`` (default: torch's global one)."""
         h = self.body(self.pre(obs))
         mu = self.mu(h)
         assert self.log_std is not None
         log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
         std = log_std.exp()
-        u = mu + std * torch.randn_like(mu)
+        u = mu + std * noise(mu, generator)
         a = torch.tanh(u)
         logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
         logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)

@@ -2,8 +2,9 @@
 product (``torch.baddbmm``), so the per-op overhead of an update is paid once for the
 population instead of once per run.
 
-The math is ``Agent.update``'s autograd SAC path (trainer/agent.py) without demonstrations
-(methods baseline and her): twin plain-MLP critics, the tanh-Gaussian actor of
+The math is ``Agent.update``'s autograd SAC path (trainer/agent.py), with SILP's
+Q-filtered behaviour-cloning term on the batches' last ``n_demo`` rows (methods baseline,
+her and silp): twin plain-MLP critics, the tanh-Gaussian actor of
 ``networks.Actor``, the auto-tuned temperature, Polyak-averaged target critics. Each
 parameter is stacked with a leading run dimension, run-major: weights (R, n, out, in),
 biases (R, n, out), the log-temperature (R, 1, 1), with n = 1 for the actor's layers and
@@ -12,13 +13,12 @@ summed over runs, so each slice's gradient is that run's single-run gradient; Ad
 elementwise, so one Adam over the stacked tensors is R Adams (with one step count, shared:
 the runs of a population step together).
 
-Noise contract: run i draws its reparameterisation noise from its own ``torch.Generator``,
-seeded ``seeds[i]``, in ``Agent.update``'s order (a (B, 3) standard normal for the TD
-target's actions, then one for the actor loss's). Its noise therefore depends neither on R
-nor on the other runs, and run i follows an ``Agent`` whose global torch generator was
-seeded ``seeds[i]`` before its first update, with nothing else drawing from it in between
-(tests/python/test_population.py). The generators drive updates only; acting still draws
-from the global generator, and their state is not part of ``Agent``'s checkpoint.
+Noise contract: run i draws its reparameterisation noise from its agent's generator
+(``Agent.generator``, the object itself, so the draws advance the agent's stream) in
+``Agent.update``'s order (a (B, 3) standard normal for the TD target's actions, then one for
+the actor loss's). Its noise therefore depends neither on R nor on the other runs, and run i
+draws exactly what its agent updated alone would draw (tests/python/test_population.py).
+``from_agents(..., seeds=...)`` gives the runs fresh generators seeded so instead.
 
 Why ``baddbmm`` rather than ``torch.func.stack_module_state`` + ``vmap``: it measured
 faster. Forward and backward of R paper critics (21-512-256-64-1, batch 256, one thread;
@@ -53,13 +53,15 @@ OPTIMISERS = {"actor": "actor_opt", "critics": "critic_opt", "log_alpha": "alpha
 """The ``Agent`` optimiser of each optimised group of :func:`run_tensors`."""
 
 METRICS = ("losses/critic", "losses/actor", "losses/alpha", "charts/alpha")
+DEMO_METRICS = ("losses/critic", "losses/bc", "charts/q_filter_rate", "losses/actor", "losses/alpha", "charts/alpha")
+"""The logged values of an update without and with demonstration rows, in ``Agent.update``'s order."""
 
 
 def unsupported(cfg: TrainConfig) -> list[str]:
     """What in ``cfg`` a population update does not implement (empty when it is covered)."""
     checks = {
         f"algo {cfg.algo.name}": cfg.algo.name != "sac",
-        f"method {cfg.method.name} (demonstrations)": cfg.method.name not in ("baseline", "her"),
+        f"method {cfg.method.name}": cfg.method.name not in ("baseline", "her", "silp"),
         "critic_layer_norm": not manual_supported(cfg),
         f"matmul_precision {cfg.algo.matmul_precision}": cfg.algo.matmul_precision != "fp32",
         "obs_norm": cfg.algo.obs_norm,
@@ -133,7 +135,7 @@ class PopulationSAC:
     """R SAC learners (same configuration but the seed) with stacked parameters, updated
     together; build with :meth:`from_agents`, write back with :meth:`unstack`."""
 
-    def __init__(self, cfgs: list[TrainConfig], seeds: Sequence[int], params: dict[str, list[torch.Tensor]],
+    def __init__(self, cfgs: list[TrainConfig], generators: Sequence[torch.Generator], params: dict[str, list[torch.Tensor]],
                  adam_states: dict[str, list[dict | None]]) -> None:
         self.cfgs, self.cfg = cfgs, cfgs[0]
         self.runs = len(cfgs)
@@ -155,12 +157,13 @@ class PopulationSAC:
                     opt.state[p] = st
         self.target_entropy = float(self.cfg.algo.target_entropy)
         self.pre = GoalDelta() if self.cfg.algo.goal_delta else nn.Identity()
-        self.generators = [torch.Generator(self.device).manual_seed(int(s)) for s in seeds]
+        self.generators = list(generators)
 
     @classmethod
     def from_agents(cls, agents: Sequence[Agent], seeds: Sequence[int] | None = None) -> "PopulationSAC":
         """A population holding copies of the agents' networks, temperatures and optimiser
-        states; run i's noise generator is seeded ``seeds[i]`` (default: its ``cfg.run.seed``).
+        states; run i draws its noise from agent i's generator, or from a fresh one seeded
+        ``seeds[i]`` when ``seeds`` is given.
 
         Raises:
             ValueError: a configuration the population does not implement, runs whose
@@ -176,9 +179,12 @@ class PopulationSAC:
             raise ValueError("the runs of a population may differ only in their seed")
         if any(a.device != agents[0].device for a in agents):
             raise ValueError("the runs of a population must be on one device")
-        seeds = [c.run.seed for c in cfgs] if seeds is None else list(seeds)
-        if len(seeds) != len(agents):
+        if seeds is None:
+            generators = [a.generator for a in agents]
+        elif len(seeds) != len(agents):
             raise ValueError(f"{len(agents)} agents need {len(agents)} seeds, got {len(seeds)}")
+        else:
+            generators = [torch.Generator(agents[0].device).manual_seed(int(s)) for s in seeds]
         per_run = [run_tensors(a) for a in agents]
         with torch.no_grad():
             params = {name: [stack_runs([run[name][k] for run in per_run]) for k in range(len(group))] for name, group in per_run[0].items()}
@@ -186,12 +192,12 @@ class PopulationSAC:
                 name: [stack_adam_state([getattr(a, attr) for a in agents], [run[name][k] for run in per_run]) for k in range(len(per_run[0][name]))]
                 for name, attr in OPTIMISERS.items()
             }
-        return cls(cfgs, seeds, params, adam_states)
+        return cls(cfgs, generators, params, adam_states)
 
     def unstack(self, i: int, into: Agent | None = None) -> Agent:
-        """Run i as a single-run ``Agent``: its networks, target critics, temperature and
-        optimiser states copied into ``into`` (default: a new ``Agent`` of run i's config,
-        built without moving torch's global generator)."""
+        """Run i as a single-run ``Agent``: its networks, target critics, temperature,
+        optimiser states and noise generator's state copied into ``into`` (default: a new
+        ``Agent`` of run i's config, built without moving torch's global generator)."""
         if into is None:
             with torch.random.fork_rng(devices=[]):
                 into = Agent(self.cfgs[i], self.device)
@@ -213,6 +219,8 @@ class PopulationSAC:
                                               "exp_avg_sq": st["exp_avg_sq"][i, j].clone()}
                     else:
                         agent_opt.state.pop(t, None)
+        if into.generator is not self.generators[i]:
+            into.generator.set_state(self.generators[i].get_state())
         return into
 
     def to_agents(self, into: Sequence[Agent] | None = None) -> list[Agent]:
@@ -231,9 +239,10 @@ class PopulationSAC:
             eps[i, 1].normal_(generator=g)
         return eps[:, 0], eps[:, 1]
 
-    def sample(self, x: torch.Tensor, eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def sample(self, x: torch.Tensor, eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """``Actor.sample`` of every run, for pre-processed states (R, B, d) and noise
-        (R, B, 3): the tanh-squashed sample and its log-probability (R, B)."""
+        (R, B, 3): the tanh-squashed sample, its log-probability (R, B) and the deterministic
+        action ``tanh(mu)``."""
         p = self.actor  # the body's weights and biases, then mu's and log_std's (run_tensors)
         h = stacked_mlp(p[:-4], x, relu_last=True)
         mu = stacked_linear(p[-4], p[-3], h)
@@ -243,7 +252,7 @@ class PopulationSAC:
         a = torch.tanh(u)
         logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
         logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
-        return a, logp
+        return a, logp, torch.tanh(mu)
 
     def q(self, critics: list[torch.Tensor], x: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """Both critics of every run: (R, 2, B) from states (R, B, d) and actions (R, B, 3)."""
@@ -251,32 +260,47 @@ class PopulationSAC:
         r, b, d = inp.shape
         return stacked_mlp(critics, inp.unsqueeze(1).expand(r, 2, b, d).reshape(2 * r, b, d), relu_last=False).view(r, 2, b)
 
-    def update(self, b: TensorBatch) -> dict[str, np.ndarray]:
+    def update(self, b: TensorBatch, n_demo: int = 0) -> dict[str, np.ndarray]:
         """One gradient step of every run on its own rows of ``b`` (fields (R, B, ...), as
-        :func:`stack_batches` makes them). Returns ``Agent.update``'s logged values, each
-        as an (R,) array."""
+        :func:`stack_batches` makes them), whose last ``n_demo`` rows are demonstrations.
+        Returns ``Agent.update``'s logged values, each as an (R,) array."""
         cfg = self.cfg
         x, x2 = self.pre(b.obs), self.pre(b.next_obs)
         eps_next, eps = self.noise(x.shape[1])
         alpha = self.log_alpha.detach().exp()[:, 0]  # (R, 1)
         with torch.no_grad():
-            a2, logp2 = self.sample(x2, eps_next)
+            a2, logp2, _ = self.sample(x2, eps_next)
             q_next = self.q(self.critics_target, x2, a2)
             y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * (torch.min(q_next[:, 0], q_next[:, 1]) - alpha * logp2)
         per_critic = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1)
         critic_loss = per_critic[:, 0] + per_critic[:, 1]
         self.step("critics", critic_loss)
 
-        a, logp = self.sample(x, eps)
+        a, logp, a_det = self.sample(x, eps)
         qa = self.q(self.critics, x, a)
-        actor_loss = (alpha * logp - torch.min(qa[:, 0], qa[:, 1])).mean(-1)
+        j = alpha * logp - torch.min(qa[:, 0], qa[:, 1])
+        extra = []
+        if n_demo > 0:
+            x_d, act_d, pi_d = x[:, -n_demo:], b.act[:, -n_demo:], a_det[:, -n_demo:]
+            with torch.no_grad():
+                if cfg.method.q_filter:
+                    q_d, q_pi = self.q(self.critics, x_d, act_d), self.q(self.critics, x_d, pi_d)
+                    q_demo = torch.maximum(torch.min(q_d[:, 0], q_d[:, 1]), b.demo_return[:, -n_demo:])
+                    q_filter = (q_demo > torch.min(q_pi[:, 0], q_pi[:, 1])).float()
+                else:
+                    q_filter = torch.ones_like(b.rew[:, -n_demo:])
+            bc = (q_filter * ((pi_d - act_d) ** 2).sum(-1)).sum(-1)
+            actor_loss = cfg.method.lambda1 * j.sum(-1) + cfg.method.lambda2 * bc
+            extra = [bc, q_filter.mean(-1)]
+        else:
+            actor_loss = j.mean(-1)
         self.step("actor", actor_loss)
 
         alpha_loss = -(self.log_alpha[:, 0] * (logp.detach() + self.target_entropy)).mean(-1)
         self.step("log_alpha", alpha_loss)
         polyak(self.critics_target, self.critics, cfg.algo.tau)
-        values = torch.stack([critic_loss, actor_loss, alpha_loss, alpha[:, 0]]).detach().cpu().numpy()
-        return dict(zip(METRICS, values))
+        values = torch.stack([critic_loss, *extra, actor_loss, alpha_loss, alpha[:, 0]]).detach().cpu().numpy()
+        return dict(zip(DEMO_METRICS if n_demo > 0 else METRICS, values))
 
     def step(self, name: str, losses: torch.Tensor) -> None:
         """An Adam step of group ``name`` on the sum of the runs' ``losses`` (R,): each run's

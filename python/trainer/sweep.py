@@ -13,6 +13,12 @@ Contract:
   seed whose final evaluation success rate is above zero). With none, it is *blocked*.
 - ``OUT/sweep_status.json`` is rewritten whenever a run starts or ends; each run's output
   goes to ``OUT/logs/NAME.log``; one progress line is printed per run.
+- ``--population N`` packs up to N fresh runs of one (task, algo, method) into one job,
+  ``silp-train --seeds ...`` (trainer/population_trainer.py), where a population implements
+  the configuration; a job takes one slot, and its members share its log. Runs to resume
+  and configurations a population does not implement go one at a time. Default 1 (no
+  packing): on the CPUs measured, a run in a population costs 1.1-1.2x a single run
+  (BENCHMARKS.md "Many runs as one population").
 - Exit code 0 when every run is finished, 1 when any failed or was blocked, 2 on bad
   arguments, 130 when interrupted.
 """
@@ -31,7 +37,8 @@ from pathlib import Path
 
 from trainer.backends import BACKENDS, BackendError, LocalBackend, RayBackend, RunResult, RunSpec, now
 from trainer.config import ALGOS, CLI_STYLE, METHODS, ConfigError, TrainConfig, preset_config, split_preset
-from trainer.runstate import CONFLICT, FINISHED, RESUME, last_row, run_state
+from trainer.population import unsupported
+from trainer.runstate import CONFLICT, FINISHED, RESUME, START, last_row, run_state
 
 TASKS = (1, 2, 3)
 BC_SOURCES = ("baseline", "her", "silp")
@@ -130,8 +137,11 @@ def bc_sources(run: Run, algos: list[str]) -> list[str]:
 class Sweep:
     """Schedules the planned runs on a backend and keeps the status file current."""
 
-    def __init__(self, runs: list[Run], out: Path, overrides: list[str], algos: list[str], argv: list[str]) -> None:
+    def __init__(self, runs: list[Run], out: Path, overrides: list[str], algos: list[str], argv: list[str], population: int = 1) -> None:
         self.runs = runs
+        self.population = population
+        self.jobs: dict[str, list[Run]] = {}
+        """The runs of each submitted job (one, or a population's), by job name."""
         self.by_name = {r.name: r for r in runs}
         self.out = out
         self.overrides = overrides
@@ -157,15 +167,51 @@ class Sweep:
         print(f"[{self.done:>{w}}/{len(self.runs)}] {r.name}: {msg}", flush=True)
 
     # ---- one run --------------------------------------------------------------------------
-    def spec(self, r: Run, resume: bool) -> RunSpec:
+    def spec(self, r: Run, resume: bool, mates: list[Run] | None = None) -> RunSpec:
+        """The job of ``r`` alone, or of ``r`` and ``mates`` as one population (fresh runs of
+        one task, algo and method): ``--seeds`` instead of ``--seed``, named
+        ``task{T}_{algo}_{method}_s{a}+{b}+...``."""
         c = r.cfg
-        args = [*self.overrides, "--task", str(c.env.task), "--algo", c.algo.name, "--method", c.method.name, "--seed", str(c.run.seed),
+        group = [r, *(mates or [])]
+        seeds = ["--seed", str(c.run.seed)] if len(group) == 1 else ["--seeds", *(str(q.cfg.run.seed) for q in group)]
+        name = r.name if len(group) == 1 else f"{r.name}+" + "+".join(str(q.cfg.run.seed) for q in group[1:])
+        args = [*self.overrides, "--task", str(c.env.task), "--algo", c.algo.name, "--method", c.method.name, *seeds,
                 "--out", str(self.out), "--no-progress"]
         if c.method.bc_policies:
             args += ["--bc-policies", *c.method.bc_policies]
         if resume:
             args.append("--resume")
-        return RunSpec(r.name, tuple(args), str(self.out / "logs" / f"{r.name}.log"))
+        return RunSpec(name, tuple(args), str(self.out / "logs" / f"{name}.log"))
+
+    def mates(self, r: Run, pending: list[Run]) -> list[Run]:
+        """Up to ``population - 1`` pending runs to train with ``r`` (taken out of
+        ``pending``): fresh runs of its task, algo and method, when ``r`` starts fresh and a
+        population implements its configuration."""
+        if self.population < 2 or r.deps or unsupported(r.cfg) or run_state(r.cfg).kind != START:
+            return []
+        key = (r.cfg.env.task, r.cfg.algo.name, r.cfg.method.name)
+        out = [q for q in pending if not q.deps and (q.cfg.env.task, q.cfg.algo.name, q.cfg.method.name) == key
+               and run_state(q.cfg).kind == START][: self.population - 1]
+        for q in out:
+            pending.remove(q)
+        return out
+
+    def submit(self, backend, r: Run, pending: list[Run]) -> str | None:
+        """Prepares ``r`` (and its population mates) and submits the job; returns its name
+        (None when ``r`` ended here: skipped, failed or blocked)."""
+        mates = self.mates(r, pending)
+        spec = self.prepare(r)
+        if spec is None:
+            return None
+        if mates:
+            for q in mates:
+                self.prepare(q)
+            spec = self.spec(r, resume=False, mates=mates)
+            for q in (r, *mates):
+                q.log = spec.log
+        self.jobs[spec.name] = [r, *mates]
+        backend.submit(spec)
+        return spec.name
 
     def prepare(self, r: Run) -> RunSpec | None:
         """Decides what to do with ``r``; returns the spec to submit, or None if it ended here."""
@@ -227,21 +273,22 @@ class Sweep:
                     if any(self.by_name[d].state in ("pending", "running") for d in r.deps):
                         continue
                     pending.remove(r)
-                    spec = self.prepare(r)
-                    if spec is not None:
-                        backend.submit(spec)
-                        running.add(r.name)
+                    job = self.submit(backend, r, pending)
+                    if job is not None:
+                        running.add(job)
                     self.write_status()
                 if not running:
                     continue
                 for res in backend.wait():
                     running.discard(res.name)
-                    self.finish(self.by_name[res.name], res)
+                    for member in self.jobs[res.name]:
+                        self.finish(member, res)
                     self.write_status()
         except KeyboardInterrupt:
             interrupted = True
-            for name in running:
-                self.by_name[name].state = "interrupted"
+            for job in running:
+                for member in self.jobs[job]:
+                    member.state = "interrupted"
             print("sweep: interrupted; finished runs are kept, cut-off runs resume from their checkpoints next time", file=sys.stderr)
         finally:
             backend.close(interrupted)
@@ -297,6 +344,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--first-seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/sweep"), help="parent folder of the run folders (default: runs/sweep)")
     p.add_argument("--jobs", type=int, default=None, help="runs at a time (default: one per core; ray: as many as the cluster takes)")
+    p.add_argument("--population", type=int, default=1, help="train up to this many fresh seeds of one task, algo and method as one "
+                   "population in one job (silp-train --seeds), where a population implements the configuration (default: 1, no packing)")
     p.add_argument("--backend", default="local", help=f"{' or '.join(BACKENDS)} (default: local)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address (default: start a local Ray instance)")
     return p
@@ -329,6 +378,8 @@ def main(argv: list[str]) -> int:
             raise SweepError("--seeds must be at least 1 and --first-seed at least 0")
         if args.jobs is not None and args.jobs < 1:
             raise SweepError("--jobs must be at least 1")
+        if args.population < 1:
+            raise SweepError("--population must be at least 1")
         base = base_config(overrides)
         out = args.out.resolve()
         base = base.replace(out=out, run_name="", resume=False, progress=False)
@@ -351,7 +402,7 @@ def main(argv: list[str]) -> int:
         print(f"silp-train sweep: {e}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    rc = Sweep(runs, out, overrides, algos, argv).run(backend)
+    rc = Sweep(runs, out, overrides, algos, argv, args.population).run(backend)
     print(f"sweep: {time.perf_counter() - t0:.1f} s")
     return rc
 

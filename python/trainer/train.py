@@ -63,6 +63,15 @@ def random_valid_actions(venv: silp.VecEnv, rng: np.random.Generator) -> np.ndar
     return a
 
 
+def progress_bar(cfg: TrainConfig, desc: str, initial: int):
+    """A tqdm bar over ``cfg.run.epochs`` epochs (None without ``progress``)."""
+    if not cfg.run.progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=cfg.run.epochs, initial=initial, desc=desc, unit="epoch", dynamic_ncols=True)
+
+
 class Trainer:
     """Holds one run's state; ``run()`` trains to ``cfg.run.epochs`` and writes the outputs."""
 
@@ -108,7 +117,7 @@ class Trainer:
             "buffer": ckpt_io.to_torch(self.buffer.state()),
             "demos": ckpt_io.to_torch(self.demos.state()) if self.demos is not None else {},
             "np_rng": _rng_state(self.rng),
-            "torch_rng": torch.get_rng_state(),
+            "torch_rng": self.agent.generator.get_state(),
         }
         if self.selected is not None:
             state["selected"] = json.dumps(self.selected)
@@ -132,7 +141,7 @@ class Trainer:
         if self.demos is not None:
             self.demos.load_state(ckpt_io.to_numpy(c["demos"]))
         _set_rng_state(self.rng, c["np_rng"])
-        torch.set_rng_state(c["torch_rng"])
+        self.agent.generator.set_state(c["torch_rng"])
         if "selected" in c:
             self.selected, self.selected_actor = json.loads(c["selected"]), c["selected_actor"]
         self.last_good = self.ckpt_path
@@ -233,6 +242,34 @@ class Trainer:
         self.episodic_return = float(np.mean([e.rew[: e.length[i], i].sum() for i in range(len(e.length))]))
         return float(e.success.mean())
 
+    def uses_demos(self) -> bool:
+        """Whether this epoch's update batches end in demonstration rows (silp, once it has some)."""
+        return self.demos is not None and len(self.demos) > 0 and self.cfg.method.name == "silp"
+
+    def sample_batch(self, use_demos: bool) -> tuple[Batch, int]:
+        """One update's batch and its number of demonstration rows (the last ones):
+        ``batch_size`` rows (HER-relabelled for her), of which ``demo_batch`` are from the
+        demo buffer when ``use_demos``."""
+        cfg = self.cfg
+        n_pi = cfg.algo.batch_size - cfg.method.demo_batch if use_demos else cfg.algo.batch_size
+        if cfg.method.name == "her":
+            b = self.buffer.sample_her(self.rng, n_pi, cfg.method.her_k, cfg.env.success_radius)
+        else:
+            b = self.buffer.sample(self.rng, n_pi)
+        if not use_demos:
+            return b, 0
+        assert self.demos is not None
+        return Batch.cat(b, self.demos.sample(self.rng, cfg.method.demo_batch)), cfg.method.demo_batch
+
+    def check_finite(self, metrics: dict[str, float]) -> None:
+        """Raises :class:`NanLossError` when a logged value of the last update is not finite."""
+        bad = [k for k, v in metrics.items() if not math.isfinite(v)]
+        if bad:
+            raise NanLossError(
+                f"{self.cfg.name}: {', '.join(bad)} not finite at update {self.updates} (epoch {self.epoch}); "
+                f"last good checkpoint: {self.last_good or 'none written yet'}"
+            )
+
     def update(self) -> dict[str, float]:
         """The epoch's ``updates_per_epoch`` gradient steps; returns each logged loss and
         chart as its mean over them."""
@@ -240,26 +277,11 @@ class Trainer:
         sums: dict[str, float] = {}
         if len(self.buffer) == 0:
             return sums
-        use_demos = self.demos is not None and len(self.demos) > 0 and cfg.method.name == "silp"
-        n_pi = cfg.algo.batch_size - cfg.method.demo_batch if use_demos else cfg.algo.batch_size
+        use_demos = self.uses_demos()
         for _ in range(cfg.algo.updates_per_epoch):
-            if cfg.method.name == "her":
-                b = self.buffer.sample_her(self.rng, n_pi, cfg.method.her_k, cfg.env.success_radius)
-            else:
-                b = self.buffer.sample(self.rng, n_pi)
-            n_demo = 0
-            if use_demos:
-                assert self.demos is not None
-                b = Batch.cat(b, self.demos.sample(self.rng, cfg.method.demo_batch))
-                n_demo = cfg.method.demo_batch
-            metrics = self.agent.update(b, n_demo)
+            metrics = self.agent.update(*self.sample_batch(use_demos))
             self.updates += 1
-            bad = [k for k, v in metrics.items() if not math.isfinite(v)]
-            if bad:
-                raise NanLossError(
-                    f"{', '.join(bad)} not finite at update {self.updates} (epoch {self.epoch}); "
-                    f"last good checkpoint: {self.last_good or 'none written yet'}"
-                )
+            self.check_finite(metrics)
             for k, v in metrics.items():
                 sums[k] = sums.get(k, 0.0) + v
         return {k: v / cfg.algo.updates_per_epoch for k, v in sums.items()}
@@ -273,9 +295,15 @@ class Trainer:
         return {"losses/bc": total / self.cfg.algo.updates_per_epoch}
 
     # ---- the run --------------------------------------------------------------------------
-    def run(self) -> dict:
+    def open(self) -> None:
+        """Readies the run folder for training: :meth:`resume_or_refuse`, then :meth:`write_start`."""
+        self.resume_or_refuse()
+        self.write_start()
+
+    def resume_or_refuse(self) -> None:
+        """Restores the run folder's checkpoint (``resume``), or refuses a folder that holds
+        a run (:class:`CheckpointError`); writes nothing."""
         cfg = self.cfg
-        self.dir.mkdir(parents=True, exist_ok=True)
         if cfg.run.resume:
             if self.ckpt_path.exists():
                 self.restore()
@@ -283,6 +311,13 @@ class Trainer:
                 print(f"--resume: no checkpoint in {self.dir}, starting fresh", file=sys.stderr)
         elif self.ckpt_path.exists():
             raise CheckpointError(f"{self.dir} already holds a run; pass --resume to continue it or choose another --run-name")
+
+    def write_start(self) -> None:
+        """Writes ``config.json``, ``eval_set.json`` and ``environment.json`` (provenance)
+        into the run folder, keeping the rows of a run cut before its first checkpoint as
+        ``metrics.before-restart.csv``; collects BC's demonstrations."""
+        cfg = self.cfg
+        self.dir.mkdir(parents=True, exist_ok=True)
         old_metrics = self.dir / "metrics.csv"
         if self.epoch == 0 and old_metrics.exists():
             # a run cut before its first checkpoint: it starts over, and its rows are kept
@@ -305,12 +340,41 @@ class Trainer:
             )
         if cfg.method.name == "bc" and self.demos is not None and len(self.demos) == 0:
             self.demos.add_episode(*collect_policy_demos(cfg))
-        tb = TensorBoard(self.dir / "tb")
-        bar = None
-        if cfg.run.progress:
-            from tqdm import tqdm
 
-            bar = tqdm(total=cfg.run.epochs, initial=self.epoch, desc=cfg.name, unit="epoch", dynamic_ncols=True)
+    def end_epoch(self, train_sr: float, metrics: dict[str, float], tb: TensorBoard) -> dict | None:
+        """After an epoch's work, with ``epoch`` and ``wall`` counted: every ``eval_every``
+        epochs and at the end, the evaluation and the ``metrics.csv`` row (returned; None on
+        other epochs); every ``checkpoint_every`` epochs and at the end, the checkpoint."""
+        cfg = self.cfg
+        row = None
+        if self.epoch % cfg.eval.eval_every == 0 or self.epoch == cfg.run.epochs:
+            row = {
+                "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
+                "wall_s": round(self.wall, 3), "updates_per_s": self.updates / max(self.wall, 1e-9),
+                "planner_s": round(self.planner_s, 4), "demos": len(self.demos) if self.demos is not None else 0,
+                "sps": self.env_steps / max(self.wall, 1e-9), "train/success_rate": train_sr,
+                "charts/episodic_return": self.episodic_return, **metrics,
+                **self.evaluate(),
+            }
+            self.rows.append(row)
+            tb.log(row, self.env_steps)
+            write_csv(self.dir / "metrics.csv", self.rows)
+        if self.epoch % cfg.run.checkpoint_every == 0 or self.epoch == cfg.run.epochs:
+            self.save()
+        return row
+
+    def bar_postfix(self, row: dict) -> dict[str, str]:
+        """The progress bar's figures after an evaluation row."""
+        post = {"success": f"{row['eval/success_rate']:.2f}"}
+        if self.cfg.eval.actor_ema:  # the first average's, which --export-ema exports
+            post["average"] = f"{row[ema_prefix(self.cfg.eval.actor_ema[0]) + 'success_rate']:.2f}"
+        return post | {"steps_s": f"{self.env_steps / max(self.wall, 1e-9):.0f}"}
+
+    def run(self) -> dict:
+        cfg = self.cfg
+        self.open()
+        tb = TensorBoard(self.dir / "tb")
+        bar = progress_bar(cfg, cfg.name, self.epoch)
         try:
             while self.epoch < cfg.run.epochs:
                 t0 = time.perf_counter()
@@ -322,26 +386,10 @@ class Trainer:
                     metrics = self.update()
                 self.epoch += 1
                 self.wall += time.perf_counter() - t0
-                if self.epoch % cfg.eval.eval_every == 0 or self.epoch == cfg.run.epochs:
-                    row = {
-                        "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
-                        "wall_s": round(self.wall, 3), "updates_per_s": self.updates / max(self.wall, 1e-9),
-                        "planner_s": round(self.planner_s, 4), "demos": len(self.demos) if self.demos is not None else 0,
-                        "sps": self.env_steps / max(self.wall, 1e-9), "train/success_rate": train_sr,
-                        "charts/episodic_return": self.episodic_return, **metrics,
-                        **self.evaluate(),
-                    }
-                    self.rows.append(row)
-                    tb.log(row, self.env_steps)
-                    write_csv(self.dir / "metrics.csv", self.rows)
-                    if bar is not None:
-                        post = {"success": f"{row['eval/success_rate']:.2f}"}
-                        if cfg.eval.actor_ema:  # the first average's, which --export-ema exports
-                            post["average"] = f"{row[ema_prefix(cfg.eval.actor_ema[0]) + 'success_rate']:.2f}"
-                        bar.set_postfix(**post, steps_s=f"{self.env_steps / max(self.wall, 1e-9):.0f}")
-                if self.epoch % cfg.run.checkpoint_every == 0 or self.epoch == cfg.run.epochs:
-                    self.save()
+                row = self.end_epoch(train_sr, metrics, tb)
                 if bar is not None:
+                    if row is not None:
+                        bar.set_postfix(**self.bar_postfix(row))
                     bar.update(1)
             if self.rows:
                 tb.hparams(json.loads(cfg.to_json()), self.rows[-1])

@@ -82,6 +82,16 @@ def test_bench_population(capsys):
     assert all(len(v) == 3 and min(v) > 0 for v in table.values())
 
 
+def test_bench_population_run(capsys, tmp_path):
+    out = tmp_path / "rounds.jsonl"
+    lines = run(capsys, "bench_population_run", "--runs", "2", "--epochs", "1", "--eval-episodes", "2", "--out", str(out))
+    rows = {cells[1].strip(): cells[2:4] for cells in (line.split("|") for line in lines[2:])}
+    assert list(rows) == ["single run", "population R=2"]
+    assert all(float(x) > 0 for v in rows.values() for x in v)
+    (rec,) = [json.loads(x) for x in out.read_text().splitlines()]
+    assert rec["s_per_run_epoch"].keys() == rows.keys()
+
+
 def test_bench_reachable(capsys):
     (r,) = json_lines(run(capsys, "bench_reachable", "--tasks", "2", "--episodes", "3", "--reps", "1"))
     assert r["task"] == 2 and r["kept"] == 3 and r["median_s"] > 0 and len(r["wall_s"]) == 1

@@ -28,7 +28,7 @@ def one_thread():
 
 
 def config(seed: int, **kw) -> TrainConfig:
-    return TrainConfig.of(method="baseline", hidden=(32, 32), update_impl="autograd", seed=seed, **kw)
+    return TrainConfig.of(**{"method": "baseline", "hidden": (32, 32), "update_impl": "autograd", "seed": seed, **kw})
 
 
 def batches(n: int, seed: int) -> list[Batch]:
@@ -81,7 +81,7 @@ def test_each_run_matches_its_single_agent(kw):
     logs = [pop.update(stack_batches(bs, CPU)) for bs in zip(*per_run)]
     for k, (seed, noise_seed) in enumerate(zip(SEEDS, NOISE_SEEDS)):
         alone = warm_agent(seed, **kw)
-        torch.manual_seed(noise_seed)
+        alone.generator.manual_seed(noise_seed)
         logs_alone = [alone.update(b) for b in per_run[k]]
         assert_close(tensors(pop.unstack(k)), tensors(alone), 1e-5)
         for got, want in zip(logs, logs_alone):
@@ -91,6 +91,33 @@ def test_each_run_matches_its_single_agent(kw):
     before, after = tensors(warm_agent(SEEDS[0], **kw)), tensors(pop.unstack(0))
     assert (after["actor.mu.weight"] - before["actor.mu.weight"]).abs().max() > 1e-4
     assert (tensors(pop.unstack(1))["critics.0.q.0.weight"] - after["critics.0.q.0.weight"]).abs().max() > 1e-2
+
+
+@pytest.mark.parametrize("kw", [{}, {"q_filter": False}, {"q_filter_return": "finish"}])
+def test_runs_with_demonstration_rows_match_their_single_agents(kw):
+    """SILP's batches: the last 16 rows of each are demonstrations (with known returns).
+    Three stacked updates give each run the networks, moments and logged values (the BC
+    loss and the Q-filter's rate included) of ``Agent.update`` alone, to float rounding."""
+    n, n_demo = 3, 16
+    per_run = []
+    for s in SEEDS:
+        bs = batches(n, s)
+        rng = np.random.default_rng(s + 7)
+        per_run.append([b._replace(demo_return=np.where(np.arange(BATCH) >= BATCH - n_demo, -rng.random(BATCH) * 5, -np.inf)) for b in bs])
+    kw = {"method": "silp", **kw}
+    pop = PopulationSAC.from_agents([warm_agent(s, **kw) for s in SEEDS])
+    logs = [pop.update(stack_batches(bs, CPU), n_demo) for bs in zip(*per_run)]
+    assert list(logs[0]) == ["losses/critic", "losses/bc", "charts/q_filter_rate", "losses/actor", "losses/alpha", "charts/alpha"]
+    for k, seed in enumerate(SEEDS):
+        alone = warm_agent(seed, **kw)
+        logs_alone = [alone.update(b, n_demo) for b in per_run[k]]
+        assert_close(tensors(pop.unstack(k)), tensors(alone), 1e-5)
+        for got, want in zip(logs, logs_alone):
+            assert list(got) == list(want)
+            for key, v in want.items():
+                assert got[key][k] == pytest.approx(v, rel=1e-4, abs=1e-6), key
+    rates = np.array([log["charts/q_filter_rate"] for log in logs])
+    assert (rates == 1.0).all() if kw.get("q_filter") is False else (rates < 1.0).any()
 
 
 def test_same_population_twice_is_bit_identical():
@@ -139,7 +166,7 @@ def test_unstacked_agent_trains_on_as_the_run_would():
     pop.update(stack_batches([b[0] for b in bs], CPU))
     agent = pop.unstack(0)
     pop.generators[0].manual_seed(5)
-    torch.manual_seed(5)
+    agent.generator.manual_seed(5)
     pop.update(stack_batches([b[1] for b in bs], CPU))
     agent.update(bs[0][1])
     assert_close(tensors(pop.unstack(0)), tensors(agent), 1e-5)
@@ -147,7 +174,7 @@ def test_unstacked_agent_trains_on_as_the_run_would():
 
 @pytest.mark.parametrize("kw, message", [
     ({"algo": "ddpg"}, "algo ddpg"),
-    ({"method": "silp"}, "method silp"),
+    ({"method": "bc"}, "method bc"),
     ({"critic_layer_norm": True}, "critic_layer_norm"),
     ({"obs_norm": True, "goal_delta": False}, "obs_norm"),
     ({"actor_ema": (0.01,)}, "actor_ema"),

@@ -525,9 +525,9 @@ def test_actor_ema_is_the_polyak_average_of_the_actors_steps(algo):
     agent, plain = agents[(0.3, 0.05)], agents[()]
     expect = [[p.detach().clone() for p in agent.actor.parameters()] for _ in range(2)]
     for b in batches:
-        torch.manual_seed(4)
+        agent.generator.manual_seed(4)
         agent.update(b, n_demo=8)
-        torch.manual_seed(4)
+        plain.generator.manual_seed(4)
         plain.update(b, n_demo=8)
         for e, rate in zip(expect, (0.3, 0.05)):
             for x, p in zip(e, agent.actor.parameters()):
