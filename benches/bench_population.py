@@ -23,7 +23,7 @@ import torch
 
 from trainer.agent import Agent
 from trainer.config import TrainConfig
-from trainer.population import PopulationSAC, stack_batches
+from trainer.population import Population, stack_batches
 from trainer.replay import Batch
 
 CPU = torch.device("cpu")
@@ -51,7 +51,7 @@ def single_run(impl: str, batches: list[Batch]) -> Callable[[int], object]:
 
 def population(runs: int, batches: list[list[Batch]]) -> Callable[[int], object]:
     """Update ``k`` of a population of ``runs`` runs, run i cycling through ``batches[i]``."""
-    pop = PopulationSAC.from_agents([agent(seed, "autograd") for seed in range(runs)])
+    pop = Population.from_agents([agent(seed, "autograd") for seed in range(runs)])
     return lambda k: pop.update(stack_batches([bs[k % len(bs)] for bs in batches[:runs]], CPU))
 
 

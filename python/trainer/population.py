@@ -1,14 +1,15 @@
-"""R independent SAC learners updated as one: every layer of every run is one batched
-product (``torch.baddbmm``), so the per-op overhead of an update is paid once for the
-population instead of once per run.
+"""R independent SAC or DDPG learners updated as one: every layer of every run is one
+batched product (``torch.baddbmm``), so the per-op overhead of an update is paid once for
+the population instead of once per run.
 
-The math is ``Agent.update``'s autograd SAC path (trainer/agent.py), with SILP's
-Q-filtered behaviour-cloning term on the batches' last ``n_demo`` rows (methods baseline,
-her and silp): twin plain-MLP critics, the tanh-Gaussian actor of
-``networks.Actor``, the auto-tuned temperature, Polyak-averaged target critics. Each
-parameter is stacked with a leading run dimension, run-major: weights (R, n, out, in),
-biases (R, n, out), the log-temperature (R, 1, 1), with n = 1 for the actor's layers and
-n = 2 for the twin critics'. Exactness: each run's losses read only its own slices and are
+The math is ``Agent.update``'s autograd path (trainer/agent.py), with SILP's Q-filtered
+behaviour-cloning term on the batches' last ``n_demo`` rows (methods baseline, her and
+silp). SAC: twin plain-MLP critics, the tanh-Gaussian actor of ``networks.Actor``, the
+auto-tuned temperature, Polyak-averaged target critics. DDPG: one critic, the
+deterministic tanh actor, Polyak-averaged target critic and target actor. Each parameter
+is stacked with a leading run dimension, run-major: weights (R, n, out, in), biases
+(R, n, out), the log-temperature (R, 1, 1), with n = 1 for the actors' layers and DDPG's
+critic and n = 2 for SAC's twin critics. Exactness: each run's losses read only its own slices and are
 summed over runs, so each slice's gradient is that run's single-run gradient; Adam is
 elementwise, so one Adam over the stacked tensors is R Adams (with one step count, shared:
 the runs of a population step together).
@@ -52,15 +53,14 @@ LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
 OPTIMISERS = {"actor": "actor_opt", "critics": "critic_opt", "log_alpha": "alpha_opt"}
 """The ``Agent`` optimiser of each optimised group of :func:`run_tensors`."""
 
-METRICS = ("losses/critic", "losses/actor", "losses/alpha", "charts/alpha")
-DEMO_METRICS = ("losses/critic", "losses/bc", "charts/q_filter_rate", "losses/actor", "losses/alpha", "charts/alpha")
-"""The logged values of an update without and with demonstration rows, in ``Agent.update``'s order."""
+DEMO_METRICS = ("losses/bc", "charts/q_filter_rate")
+"""What an update with demonstration rows logs besides the losses, after the critic's, in
+``Agent.update``'s order."""
 
 
 def unsupported(cfg: TrainConfig) -> list[str]:
     """What in ``cfg`` a population update does not implement (empty when it is covered)."""
     checks = {
-        f"algo {cfg.algo.name}": cfg.algo.name != "sac",
         f"method {cfg.method.name}": cfg.method.name not in ("baseline", "her", "silp"),
         "critic_layer_norm": not manual_supported(cfg),
         f"matmul_precision {cfg.algo.matmul_precision}": cfg.algo.matmul_precision != "fp32",
@@ -77,13 +77,18 @@ def shared_settings(cfg: TrainConfig) -> dict:
 
 def run_tensors(agent: Agent) -> dict[str, list[list[torch.Tensor]]]:
     """One run's learnt tensors by group: per position (Linear weight, bias, in layer order;
-    the actor's body, then its mu and log_std heads), that tensor of each of the group's nets."""
-    return {
+    the actor's body, then its mu head and, for SAC, its log_std head), that tensor of each of
+    the group's nets. DDPG's target actor is a group of its own; its unused temperature is
+    carried unchanged."""
+    out = {
         "actor": [[p] for p in agent.actor.parameters()],
         "critics": [list(ps) for ps in zip(*(c.parameters() for c in agent.critics))],
         "critics_target": [list(ps) for ps in zip(*(c.parameters() for c in agent.critics_target))],
         "log_alpha": [[agent.log_alpha]],
     }
+    if agent.actor_target is not None:
+        out["actor_target"] = [[p] for p in agent.actor_target.parameters()]
+    return out
 
 
 def stack_runs(per_run: Sequence[Sequence[torch.Tensor]]) -> torch.Tensor:
@@ -131,9 +136,9 @@ def stacked_mlp(params: Sequence[torch.Tensor], x: torch.Tensor, relu_last: bool
     return h
 
 
-class PopulationSAC:
-    """R SAC learners (same configuration but the seed) with stacked parameters, updated
-    together; build with :meth:`from_agents`, write back with :meth:`unstack`."""
+class Population:
+    """R SAC or DDPG learners (same configuration but the seed) with stacked parameters,
+    updated together; build with :meth:`from_agents`, write back with :meth:`unstack`."""
 
     def __init__(self, cfgs: list[TrainConfig], generators: Sequence[torch.Generator], params: dict[str, list[torch.Tensor]],
                  adam_states: dict[str, list[dict | None]]) -> None:
@@ -145,6 +150,8 @@ class PopulationSAC:
             for p in params[name]:
                 p.requires_grad_()
         self.actor, self.critics, self.critics_target = params["actor"], params["critics"], params["critics_target"]
+        self.actor_target = params.get("actor_target")
+        self.sac = self.cfg.algo.name == "sac"
         self.log_alpha = params["log_alpha"][0]
         self.optimisers = {
             "actor": torch.optim.Adam(self.actor, lr=self.cfg.algo.actor_lr, fused=True),
@@ -160,7 +167,7 @@ class PopulationSAC:
         self.generators = list(generators)
 
     @classmethod
-    def from_agents(cls, agents: Sequence[Agent], seeds: Sequence[int] | None = None) -> "PopulationSAC":
+    def from_agents(cls, agents: Sequence[Agent], seeds: Sequence[int] | None = None) -> "Population":
         """A population holding copies of the agents' networks, temperatures and optimiser
         states; run i draws its noise from agent i's generator, or from a fresh one seeded
         ``seeds[i]`` when ``seeds`` is given.
@@ -174,7 +181,7 @@ class PopulationSAC:
         cfgs = [a.cfg for a in agents]
         missing = unsupported(cfgs[0])
         if missing:
-            raise ValueError(f"PopulationSAC does not implement {', '.join(missing)}; use Agent.update")
+            raise ValueError(f"a population does not implement {', '.join(missing)}; use Agent.update")
         if any(shared_settings(c) != shared_settings(cfgs[0]) for c in cfgs[1:]):
             raise ValueError("the runs of a population may differ only in their seed")
         if any(a.device != agents[0].device for a in agents):
@@ -255,52 +262,88 @@ class PopulationSAC:
         return a, logp, torch.tanh(mu)
 
     def q(self, critics: list[torch.Tensor], x: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        """Both critics of every run: (R, 2, B) from states (R, B, d) and actions (R, B, 3)."""
+        """Every critic of every run: (R, n, B) from states (R, B, d) and actions (R, B, 3)."""
         inp = torch.cat([x, act], -1)
         r, b, d = inp.shape
-        return stacked_mlp(critics, inp.unsqueeze(1).expand(r, 2, b, d).reshape(2 * r, b, d), relu_last=False).view(r, 2, b)
+        n = critics[0].shape[1]
+        return stacked_mlp(critics, inp.unsqueeze(1).expand(r, n, b, d).reshape(n * r, b, d), relu_last=False).view(r, n, b)
+
+    def q_min(self, critics: list[torch.Tensor], x: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """``Agent.q_min`` of every run: the smaller of SAC's twin critics, DDPG's one (R, B)."""
+        return self.q(critics, x, act).min(1).values
+
+    def deterministic(self, params: list[torch.Tensor], x: torch.Tensor) -> torch.Tensor:
+        """``Actor.forward`` (DDPG's actor, or its target) of every run: tanh(mu(body(x))) (R, B, 3)."""
+        return torch.tanh(stacked_linear(params[-2], params[-1], stacked_mlp(params[:-2], x, relu_last=True)))
+
+    def demo_terms(self, b: TensorBatch, x: torch.Tensor, pi: torch.Tensor, n_demo: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """The behaviour-cloning loss on the last ``n_demo`` rows, ``sum Qf ||pi(s) - a||^2``
+        (R,), and the Q-filter's rate (R,): ``agent.bc_loss`` under ``Agent.update``'s filter;
+        ``pi`` (R, B, 3) is the actor's deterministic action."""
+        x_d, act_d, pi_d = x[:, -n_demo:], b.act[:, -n_demo:], pi[:, -n_demo:]
+        with torch.no_grad():
+            if self.cfg.method.q_filter:
+                q_demo = torch.maximum(self.q_min(self.critics, x_d, act_d), b.demo_return[:, -n_demo:])
+                q_filter = (q_demo > self.q_min(self.critics, x_d, pi_d)).float()
+            else:
+                q_filter = torch.ones_like(b.rew[:, -n_demo:])
+        return (q_filter * ((pi_d - act_d) ** 2).sum(-1)).sum(-1), q_filter.mean(-1)
 
     def update(self, b: TensorBatch, n_demo: int = 0) -> dict[str, np.ndarray]:
         """One gradient step of every run on its own rows of ``b`` (fields (R, B, ...), as
         :func:`stack_batches` makes them), whose last ``n_demo`` rows are demonstrations.
-        Returns ``Agent.update``'s logged values, each as an (R,) array."""
+        Returns ``Agent.update``'s logged values, in its order, each as an (R,) array."""
+        return self.update_sac(b, n_demo) if self.sac else self.update_ddpg(b, n_demo)
+
+    def actor_loss(self, j: torch.Tensor, b: TensorBatch, x: torch.Tensor, pi: torch.Tensor, n_demo: int,
+                   values: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The actor loss of every run (R,) from its per-row objective ``j`` (R, B): the mean,
+        or with demonstration rows ``lambda1 * sum j + lambda2 * BC`` (whose values join ``values``)."""
+        if n_demo == 0:
+            return j.mean(-1)
+        bc, rate = self.demo_terms(b, x, pi, n_demo)
+        values.update(zip(DEMO_METRICS, (bc, rate)))
+        return self.cfg.method.lambda1 * j.sum(-1) + self.cfg.method.lambda2 * bc
+
+    def update_sac(self, b: TensorBatch, n_demo: int) -> dict[str, np.ndarray]:
         cfg = self.cfg
         x, x2 = self.pre(b.obs), self.pre(b.next_obs)
         eps_next, eps = self.noise(x.shape[1])
         alpha = self.log_alpha.detach().exp()[:, 0]  # (R, 1)
         with torch.no_grad():
             a2, logp2, _ = self.sample(x2, eps_next)
-            q_next = self.q(self.critics_target, x2, a2)
-            y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * (torch.min(q_next[:, 0], q_next[:, 1]) - alpha * logp2)
-        per_critic = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1)
-        critic_loss = per_critic[:, 0] + per_critic[:, 1]
+            y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * (self.q_min(self.critics_target, x2, a2) - alpha * logp2)
+        critic_loss = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1).sum(-1)
         self.step("critics", critic_loss)
+        values = {"losses/critic": critic_loss}
 
         a, logp, a_det = self.sample(x, eps)
-        qa = self.q(self.critics, x, a)
-        j = alpha * logp - torch.min(qa[:, 0], qa[:, 1])
-        extra = []
-        if n_demo > 0:
-            x_d, act_d, pi_d = x[:, -n_demo:], b.act[:, -n_demo:], a_det[:, -n_demo:]
-            with torch.no_grad():
-                if cfg.method.q_filter:
-                    q_d, q_pi = self.q(self.critics, x_d, act_d), self.q(self.critics, x_d, pi_d)
-                    q_demo = torch.maximum(torch.min(q_d[:, 0], q_d[:, 1]), b.demo_return[:, -n_demo:])
-                    q_filter = (q_demo > torch.min(q_pi[:, 0], q_pi[:, 1])).float()
-                else:
-                    q_filter = torch.ones_like(b.rew[:, -n_demo:])
-            bc = (q_filter * ((pi_d - act_d) ** 2).sum(-1)).sum(-1)
-            actor_loss = cfg.method.lambda1 * j.sum(-1) + cfg.method.lambda2 * bc
-            extra = [bc, q_filter.mean(-1)]
-        else:
-            actor_loss = j.mean(-1)
+        actor_loss = self.actor_loss(alpha * logp - self.q_min(self.critics, x, a), b, x, a_det, n_demo, values)
         self.step("actor", actor_loss)
 
         alpha_loss = -(self.log_alpha[:, 0] * (logp.detach() + self.target_entropy)).mean(-1)
         self.step("log_alpha", alpha_loss)
         polyak(self.critics_target, self.critics, cfg.algo.tau)
-        values = torch.stack([critic_loss, *extra, actor_loss, alpha_loss, alpha[:, 0]]).detach().cpu().numpy()
-        return dict(zip(DEMO_METRICS if n_demo > 0 else METRICS, values))
+        values |= {"losses/actor": actor_loss, "losses/alpha": alpha_loss, "charts/alpha": alpha[:, 0]}
+        return {k: v.detach().cpu().numpy() for k, v in values.items()}
+
+    def update_ddpg(self, b: TensorBatch, n_demo: int) -> dict[str, np.ndarray]:
+        cfg = self.cfg
+        assert self.actor_target is not None
+        x, x2 = self.pre(b.obs), self.pre(b.next_obs)
+        with torch.no_grad():
+            y = b.rew + torch.pow(cfg.algo.gamma, b.steps) * (1.0 - b.done) * self.q_min(self.critics_target, x2, self.deterministic(self.actor_target, x2))
+        critic_loss = ((self.q(self.critics, x, b.act) - y.unsqueeze(1)) ** 2).mean(-1).sum(-1)
+        self.step("critics", critic_loss)
+        values = {"losses/critic": critic_loss}
+
+        a_det = self.deterministic(self.actor, x)
+        actor_loss = self.actor_loss(-self.q_min(self.critics, x, a_det), b, x, a_det, n_demo, values)
+        self.step("actor", actor_loss)
+        polyak(self.critics_target, self.critics, cfg.algo.tau)
+        polyak(self.actor_target, self.actor, cfg.algo.tau)
+        values["losses/actor"] = actor_loss
+        return {k: v.detach().cpu().numpy() for k, v in values.items()}
 
     def step(self, name: str, losses: torch.Tensor) -> None:
         """An Adam step of group ``name`` on the sum of the runs' ``losses`` (R,): each run's

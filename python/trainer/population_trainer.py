@@ -2,7 +2,7 @@
 as a population (``silp-train --seeds 0 1 2 ...``): each epoch every run collects its own
 episodes and plans its own demonstrations (:class:`trainer.train.Trainer`'s ``collect``),
 then the runs' ``updates_per_epoch`` gradient steps are taken together, each step one
-stacked update of every run (SILP's demonstration rows included) (:class:`trainer.population.PopulationSAC`), then each run
+stacked update of every run (SILP's demonstration rows included) (:class:`trainer.population.Population`), then each run
 evaluates, logs and checkpoints on its own.
 
 Contract:
@@ -11,12 +11,12 @@ Contract:
   it unchanged. Its ``wall_s`` is the population's wall time: the runs share it.
 - Run k draws what run k alone draws: its own replay buffer, numpy generator, environments
   and torch generator (``Agent.generator``), in the same order. Its updates are the autograd
-  SAC update batched (``PopulationSAC``), equal to a single run's to float rounding, so a
+  SAC or DDPG update batched (``Population``), equal to a single run's to float rounding, so a
   run of a population and the same run alone agree over a few updates and then drift apart
   as any two float orderings do (tests/python/test_population_trainer.py). The same
   population twice gives the same bits.
 - A population resumes together: every run's checkpoint must be at the same epoch.
-- Configurations ``PopulationSAC`` does not implement are refused by name
+- Configurations ``Population`` does not implement are refused by name
   (:func:`trainer.population.unsupported`).
 """
 
@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from trainer.checkpoint import CheckpointError
 from trainer.config import ConfigError, TrainConfig
 from trainer.logs import TensorBoard
-from trainer.population import PopulationSAC, shared_settings, stack_batches, unsupported
+from trainer.population import Population, shared_settings, stack_batches, unsupported
 from trainer.train import Trainer, progress_bar
 
 
@@ -72,7 +72,7 @@ class PopulationTrainer:
             return [t.update() for t in ts]
         demos = use_demos.pop()
         n = self.cfg.algo.updates_per_epoch
-        pop = PopulationSAC.from_agents([t.agent for t in ts])
+        pop = Population.from_agents([t.agent for t in ts])
         sums: list[dict[str, float]] = [{} for _ in ts]
         for _ in range(n):
             batches = [t.sample_batch(demos) for t in ts]

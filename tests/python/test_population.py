@@ -8,7 +8,7 @@ import torch
 
 from trainer.agent import Agent
 from trainer.config import TrainConfig
-from trainer.population import PopulationSAC, stack_batches
+from trainer.population import Population, stack_batches
 from trainer.replay import Batch, ReplayBuffer
 
 CPU = torch.device("cpu")
@@ -52,6 +52,8 @@ def warm_agent(seed: int, **kw) -> Agent:
 def tensors(agent: Agent) -> dict[str, torch.Tensor]:
     """Every learnt tensor of ``agent`` and its optimisers' moments, by name."""
     nets = {"actor": agent.actor, "critics": agent.critics, "critics_target": agent.critics_target}
+    if agent.actor_target is not None:
+        nets["actor_target"] = agent.actor_target
     out = {f"{k}.{n}": p.detach() for k, net in nets.items() for n, p in net.named_parameters()}
     out["log_alpha"] = agent.log_alpha.detach()
     for opt_name in ("actor_opt", "critic_opt", "alpha_opt"):
@@ -69,15 +71,15 @@ def assert_close(got: dict[str, torch.Tensor], want: dict[str, torch.Tensor], re
         assert (got[k] - want[k]).abs().max().item() <= rel * scale, k
 
 
-@pytest.mark.parametrize("kw", [{}, {"goal_delta": False}, {"n_step": 3, "target_entropy": -5.0}])
+@pytest.mark.parametrize("kw", [{}, {"goal_delta": False}, {"n_step": 3, "target_entropy": -5.0}, {"algo": "ddpg"}, {"algo": "ddpg", "n_step": 3}])
 def test_each_run_matches_its_single_agent(kw):
     """Five updates of a population of three warm-started runs on per-run batches: run k's
-    networks, targets, temperature, Adam moments and logged losses equal those of run k
-    updated alone by ``Agent.update`` (autograd) on the same batches and noise, to float
-    rounding (1e-5 of each tensor's scale)."""
+    networks, targets (DDPG's target actor too), temperature, Adam moments and logged
+    losses equal those of run k updated alone by ``Agent.update`` (autograd) on the same
+    batches and noise, to float rounding (1e-5 of each tensor's scale)."""
     n = 5
     per_run = [batches(n, s) for s in SEEDS]
-    pop = PopulationSAC.from_agents([warm_agent(s, **kw) for s in SEEDS], seeds=NOISE_SEEDS)
+    pop = Population.from_agents([warm_agent(s, **kw) for s in SEEDS], seeds=NOISE_SEEDS)
     logs = [pop.update(stack_batches(bs, CPU)) for bs in zip(*per_run)]
     for k, (seed, noise_seed) in enumerate(zip(SEEDS, NOISE_SEEDS)):
         alone = warm_agent(seed, **kw)
@@ -93,7 +95,7 @@ def test_each_run_matches_its_single_agent(kw):
     assert (tensors(pop.unstack(1))["critics.0.q.0.weight"] - after["critics.0.q.0.weight"]).abs().max() > 1e-2
 
 
-@pytest.mark.parametrize("kw", [{}, {"q_filter": False}, {"q_filter_return": "finish"}])
+@pytest.mark.parametrize("kw", [{}, {"q_filter": False}, {"q_filter_return": "finish"}, {"algo": "ddpg"}])
 def test_runs_with_demonstration_rows_match_their_single_agents(kw):
     """SILP's batches: the last 16 rows of each are demonstrations (with known returns).
     Three stacked updates give each run the networks, moments and logged values (the BC
@@ -105,9 +107,10 @@ def test_runs_with_demonstration_rows_match_their_single_agents(kw):
         rng = np.random.default_rng(s + 7)
         per_run.append([b._replace(demo_return=np.where(np.arange(BATCH) >= BATCH - n_demo, -rng.random(BATCH) * 5, -np.inf)) for b in bs])
     kw = {"method": "silp", **kw}
-    pop = PopulationSAC.from_agents([warm_agent(s, **kw) for s in SEEDS])
+    pop = Population.from_agents([warm_agent(s, **kw) for s in SEEDS])
     logs = [pop.update(stack_batches(bs, CPU), n_demo) for bs in zip(*per_run)]
-    assert list(logs[0]) == ["losses/critic", "losses/bc", "charts/q_filter_rate", "losses/actor", "losses/alpha", "charts/alpha"]
+    assert list(logs[0]) == ["losses/critic", "losses/bc", "charts/q_filter_rate", "losses/actor"] + (
+        [] if kw.get("algo") == "ddpg" else ["losses/alpha", "charts/alpha"])
     for k, seed in enumerate(SEEDS):
         alone = warm_agent(seed, **kw)
         logs_alone = [alone.update(b, n_demo) for b in per_run[k]]
@@ -124,7 +127,7 @@ def test_same_population_twice_is_bit_identical():
     per_run = [batches(3, s) for s in SEEDS]
 
     def trained() -> dict[str, torch.Tensor]:
-        pop = PopulationSAC.from_agents([warm_agent(s) for s in SEEDS])
+        pop = Population.from_agents([warm_agent(s) for s in SEEDS])
         for bs in zip(*per_run):
             pop.update(stack_batches(bs, CPU))
         return {f"{k}/{name}": v for k, a in enumerate(pop.to_agents()) for name, v in tensors(a).items()}
@@ -137,8 +140,8 @@ def test_same_population_twice_is_bit_identical():
 
 def test_noise_does_not_depend_on_the_population():
     """A run's noise comes from its own generator: run 1 of three draws what it draws alone."""
-    trio = PopulationSAC.from_agents([warm_agent(s) for s in SEEDS], seeds=NOISE_SEEDS)
-    solo = PopulationSAC.from_agents([warm_agent(SEEDS[1])], seeds=NOISE_SEEDS[1:2])
+    trio = Population.from_agents([warm_agent(s) for s in SEEDS], seeds=NOISE_SEEDS)
+    solo = Population.from_agents([warm_agent(SEEDS[1])], seeds=NOISE_SEEDS[1:2])
     for _ in range(2):
         for got, want in zip(trio.noise(BATCH), solo.noise(BATCH)):
             assert torch.equal(got[1], want[0])
@@ -149,7 +152,7 @@ def test_stack_and_unstack_round_trip_exactly():
     counts included, into fresh agents or into the originals."""
     agents = [warm_agent(s) for s in SEEDS]
     want = [tensors(a) for a in agents]
-    pop = PopulationSAC.from_agents(agents)
+    pop = Population.from_agents(agents)
     for into in (None, [Agent(config(s), CPU) for s in SEEDS]):
         for a, w in zip(pop.to_agents(into), want):
             got = tensors(a)
@@ -162,7 +165,7 @@ def test_unstacked_agent_trains_on_as_the_run_would():
     """Run 0 written back into an agent and updated alone from there equals run 0 updated
     on in the population (same batches and noise), to float rounding."""
     bs = [batches(2, s) for s in SEEDS]
-    pop = PopulationSAC.from_agents([warm_agent(s) for s in SEEDS], seeds=NOISE_SEEDS)
+    pop = Population.from_agents([warm_agent(s) for s in SEEDS], seeds=NOISE_SEEDS)
     pop.update(stack_batches([b[0] for b in bs], CPU))
     agent = pop.unstack(0)
     pop.generators[0].manual_seed(5)
@@ -173,7 +176,6 @@ def test_unstacked_agent_trains_on_as_the_run_would():
 
 
 @pytest.mark.parametrize("kw, message", [
-    ({"algo": "ddpg"}, "algo ddpg"),
     ({"method": "bc"}, "method bc"),
     ({"critic_layer_norm": True}, "critic_layer_norm"),
     ({"obs_norm": True, "goal_delta": False}, "obs_norm"),
@@ -182,11 +184,11 @@ def test_unstacked_agent_trains_on_as_the_run_would():
 def test_unsupported_configs_are_refused(kw, message):
     cfg = TrainConfig.of(**{"method": "baseline", "hidden": (32, 32), **kw})
     with pytest.raises(ValueError, match=message):
-        PopulationSAC.from_agents([Agent(cfg, CPU)])
+        Population.from_agents([Agent(cfg, CPU)])
 
 
 def test_runs_must_agree_on_all_but_the_seed_and_on_their_step_count():
     with pytest.raises(ValueError, match="only in their seed"):
-        PopulationSAC.from_agents([Agent(config(0), CPU), Agent(config(1, gamma=0.9), CPU)])
+        Population.from_agents([Agent(config(0), CPU), Agent(config(1, gamma=0.9), CPU)])
     with pytest.raises(ValueError, match="different numbers of optimiser steps"):
-        PopulationSAC.from_agents([warm_agent(0), Agent(config(1), CPU)])
+        Population.from_agents([warm_agent(0), Agent(config(1), CPU)])

@@ -14,23 +14,25 @@ from trainer.logs import PERF_COLUMNS  # noqa: E402
 RUN_FILES = ("config.json", "metrics.csv", "eval_set.json", "environment.json", "checkpoint.pt", "actor.safetensors", "curves.png")
 
 
-def test_a_run_of_a_population_is_the_run_alone(tmp_path):
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+def test_a_run_of_a_population_is_the_run_alone(tmp_path, algo):
     """Run 1 of the population {0, 1} (SILP, demonstration rows in its batches) writes the
     folder run 1 alone writes, with the same episodes and demos and, to float rounding,
     the same losses as run 1 alone on the autograd update; run 0 is another run."""
-    train(tmp_path / "pop", "--method", "silp", "--seeds", "0", "1")
-    train(tmp_path / "solo", "--method", "silp", "--seed", "1", "--update-impl", "autograd")
+    train(tmp_path / "pop", "--algo", algo, "--method", "silp", "--seeds", "0", "1")
+    train(tmp_path / "solo", "--algo", algo, "--method", "silp", "--seed", "1", "--update-impl", "autograd")
+    name = f"task2_{algo}_silp_s"
     for seed in (0, 1):
         for f in RUN_FILES:
-            assert (tmp_path / "pop" / f"task2_sac_silp_s{seed}" / f).stat().st_size > 0, f
-    pop, solo = metrics(tmp_path / "pop" / "task2_sac_silp_s1"), metrics(tmp_path / "solo" / "task2_sac_silp_s1")
-    other = metrics(tmp_path / "pop" / "task2_sac_silp_s0")
+            assert (tmp_path / "pop" / f"{name}{seed}" / f).stat().st_size > 0, f
+    pop, solo = metrics(tmp_path / "pop" / f"{name}1"), metrics(tmp_path / "solo" / f"{name}1")
+    other = metrics(tmp_path / "pop" / f"{name}0")
     assert [r["epoch"] for r in pop] == [r["epoch"] for r in solo] == ["2", "4"]
     assert pop[0].keys() == solo[0].keys()
     for got, want, rel in ((pop[0], solo[0], 1e-5), (pop[1], solo[1], 1e-3)):
         assert int(got["updates"]) == int(want["updates"]) > 0
         assert got["env_steps"] == want["env_steps"] and got["demos"] == want["demos"] != "0"
-        for k in ("losses/critic", "losses/actor", "losses/bc", "losses/alpha", "charts/alpha"):
+        for k in ("losses/critic", "losses/actor", "losses/bc", *(("losses/alpha", "charts/alpha") if algo == "sac" else ())):
             assert float(got[k]) == pytest.approx(float(want[k]), rel=rel), k
     assert other[0]["losses/critic"] != pop[0]["losses/critic"]
 
@@ -54,7 +56,7 @@ def test_population_is_deterministic_and_resumes_as_unbroken(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--algo", "ddpg", "--seeds", "0", "1"], "a population does not implement algo ddpg"),
+    (["--actor-ema", "0.5", "--seeds", "0", "1"], "a population does not implement actor_ema"),
     (["--seeds", "0", "1", "--seed", "2"], "either --seed S"),
     (["--seeds", "0", "0"], "names a seed twice"),
     (["--seeds", "zero"], "takes integers"),

@@ -91,28 +91,30 @@ def test_second_sweep_trains_nothing(local_sweep):
 
 
 def test_population_packs_fresh_seeds_of_one_configuration(tmp_path):
-    """``--population 3``: the three fresh SAC-baseline seeds train as one job (one log,
-    ``--seeds 0 1 2``), into the folders ``silp-train --seeds 0 1 2`` writes, while the
-    DDPG runs, which a population does not implement, go one at a time; seed 2 already
-    finished alone is skipped, not retrained."""
-    grid = ["--tasks", "2", "--algos", "sac,ddpg", "--methods", "baseline", "--jobs", "1"]
-    pre = sweep(tmp_path / "sw", *grid, "--seeds", "1", "--first-seed", "2", *TINY)
+    """``--population 3``: the three fresh seeds of each of SAC- and DDPG-baseline train as
+    one job (one log, ``--seeds 0 1 3``), into the folders ``silp-train --seeds 0 1 3``
+    writes, while BC, which a population does not implement, goes one run at a time; seed 2,
+    already finished alone, is skipped, not retrained."""
+    grid = ["--tasks", "2", "--algos", "sac,ddpg", "--jobs", "1"]
+    pre = sweep(tmp_path / "sw", *grid, "--methods", "baseline", "--seeds", "1", "--first-seed", "2", *TINY)
     assert pre.returncode == 0, pre.stdout + pre.stderr
-    p = sweep(tmp_path / "sw", *grid, "--seeds", "4", "--population", "3", *TINY)
+    p = sweep(tmp_path / "sw", *grid, "--methods", "baseline,bc", "--seeds", "4", "--population", "3", *TINY)
     assert p.returncode == 0, p.stdout + p.stderr
     st = status(tmp_path / "sw")
     assert {n: r["state"] for n, r in st.items()} == {
-        **{f"task2_sac_baseline_s{s}": "finished" for s in (0, 1, 3)}, "task2_sac_baseline_s2": "skipped",
-        **{f"task2_ddpg_baseline_s{s}": "finished" for s in (0, 1, 3)}, "task2_ddpg_baseline_s2": "skipped",
+        **{f"task2_{a}_baseline_s{s}": "finished" for a in ("sac", "ddpg") for s in (0, 1, 3)},
+        "task2_sac_baseline_s2": "skipped", "task2_ddpg_baseline_s2": "skipped",
+        **{f"task2_sac_bc_s{s}": "finished" for s in range(4)},
     }
-    log = tmp_path / "sw" / "logs" / "task2_sac_baseline_s0+1+3.log"
-    assert {st[f"task2_sac_baseline_s{s}"]["log"] for s in (0, 1, 3)} == {str(log)}
-    assert "--seeds 0 1 3" in log.read_text()
-    assert len({st[f"task2_ddpg_baseline_s{s}"]["log"] for s in (0, 1, 3)}) == 3
-    alone = cli("--out", str(tmp_path / "cli"), "--task", "2", "--algo", "sac", "--method", "baseline", "--seeds", "0", "1", "3", *TINY)
+    for a in ("sac", "ddpg"):
+        log = tmp_path / "sw" / "logs" / f"task2_{a}_baseline_s0+1+3.log"
+        assert {st[f"task2_{a}_baseline_s{s}"]["log"] for s in (0, 1, 3)} == {str(log)}
+        assert "--seeds 0 1 3" in log.read_text()
+    assert len({st[f"task2_sac_bc_s{s}"]["log"] for s in range(4)}) == 4
+    alone = cli("--out", str(tmp_path / "cli"), "--task", "2", "--algo", "ddpg", "--method", "baseline", "--seeds", "0", "1", "3", *TINY)
     assert alone.returncode == 0, alone.stderr
     for s in (0, 1, 3):
-        a, b = rows(tmp_path / "sw" / f"task2_sac_baseline_s{s}"), rows(tmp_path / "cli" / f"task2_sac_baseline_s{s}")
+        a, b = rows(tmp_path / "sw" / f"task2_ddpg_baseline_s{s}"), rows(tmp_path / "cli" / f"task2_ddpg_baseline_s{s}")
         assert [{k: v for k, v in r.items() if k not in TIMING} for r in a] == [{k: v for k, v in r.items() if k not in TIMING} for r in b]
 
 
