@@ -1,6 +1,6 @@
 """Training time per run and epoch: a population of R runs (``silp-train --seeds``,
 trainer/population_trainer.py) against single runs (``Trainer``, the hand-written update
-that single runs use by default), on the paper's protocol (``--preset paper``, Task 2
+that single runs use by default on the CPU), on the paper's protocol (``--preset paper``, Task 2
 SAC-SILP unless told: 10 episodes, SILP's planning and 64 updates of batch 256 an epoch, the
 paper's networks, one torch thread), the policy acting after ``--random-epochs`` (1).
 
@@ -11,7 +11,7 @@ seconds an epoch costs per run, and of the per-round ratio single / population p
 (> 1: the population is faster).
 
 Usage: python benches/bench_population_run.py [--runs 1,2,5] [--epochs 10] [--rounds 1]
-       [--task 2] [--method silp] [--random-epochs 1] [--out results.jsonl]
+       [--task 2] [--method silp] [--random-epochs 1] [--device cpu] [--out results.jsonl]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def seconds_per_run_epoch(runs: int, single: bool, args: argparse.Namespace, fol
     ``args.epochs`` epochs in ``folder``; returns the wall seconds of an epoch per run."""
     base = preset_config("paper").replace(
         task=args.task, method=args.method, epochs=args.epochs, eval_every=args.epochs, eval_episodes=args.eval_episodes,
-        checkpoint_every=args.epochs, random_epochs=args.random_epochs, progress=False, out=folder,
+        checkpoint_every=args.epochs, random_epochs=args.random_epochs, progress=False, out=folder, device=args.device,
     )
     if single:
         t = Trainer(base.replace(seed=0))
@@ -54,6 +54,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--method", default="silp")
     p.add_argument("--eval-episodes", type=int, default=10, help="episodes of the one (untimed) evaluation")
     p.add_argument("--random-epochs", type=int, default=1, help="epochs of random actions first (the paper's runs: 50 of 1000)")
+    p.add_argument("--device", default="cpu", help="torch device of the networks and updates: cpu or cuda")
     p.add_argument("--out", type=Path, default=None, help="also append each round's figures to this JSON-lines file")
     a = p.parse_args(argv)
     torch.set_num_threads(1)
@@ -70,7 +71,7 @@ def main(argv: list[str] | None = None) -> None:
             ratio[name].append(got["single run"] / got[name])
         if a.out is not None:
             with a.out.open("a") as f:
-                f.write(json.dumps({"round": k, "task": a.task, "method": a.method, "epochs": a.epochs, "s_per_run_epoch": got}) + "\n")
+                f.write(json.dumps({"round": k, "device": a.device, "task": a.task, "method": a.method, "epochs": a.epochs, "s_per_run_epoch": got}) + "\n")
     print(f"| contender | s per epoch per run (median of {a.rounds}) | single / this |")
     print("|---|---:|---:|")
     for name in contenders:

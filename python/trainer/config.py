@@ -189,7 +189,7 @@ class RunSettings:
     update_impl: UpdateImpl = "auto"
     """How an update's gradients are computed: ``manual`` (trainer/manual_sac.py and
     manual_ddpg.py, explicit backward passes, plain critics), ``autograd``, or ``auto`` (manual where it
-    applies). The same losses and gradients up to float rounding, so not part of a run's
+    applies, on the CPU; autograd on a GPU). The same losses and gradients up to float rounding, so not part of a run's
     identity (like ``device``)."""
     gemm: GemmBackend = "auto"
     """Whose BLAS multiplies the hand-written updates' float32 products (trainer/gemm.py):
@@ -534,7 +534,7 @@ class TrainConfig:
     @property
     def manual_update(self) -> bool:
         """Whether updates use the hand-written gradients (``run.update_impl``)."""
-        return self.run.update_impl == "manual" or (self.run.update_impl == "auto" and manual_supported(self))
+        return self.run.update_impl == "manual" or (self.run.update_impl == "auto" and manual_supported(self) and self.run.device == "cpu")
 
     @property
     def run_dir(self) -> Path:

@@ -192,3 +192,34 @@ def test_runs_must_agree_on_all_but_the_seed_and_on_their_step_count():
         Population.from_agents([Agent(config(0), CPU), Agent(config(1, gamma=0.9), CPU)])
     with pytest.raises(ValueError, match="different numbers of optimiser steps"):
         Population.from_agents([warm_agent(0), Agent(config(1), CPU)])
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU (scripts/gpu_check.sh runs it on one)")
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+def test_population_on_cuda_matches_the_cpu(algo):
+    """The same warm-started population and batches on the GPU and on the CPU, SAC's noise
+    drawn once on the CPU for both (the GPU's generator is another algorithm): three stacked
+    updates give the same networks to 1e-4 of each tensor's scale."""
+    cuda = torch.device("cuda")
+    per_run = [batches(3, s) for s in SEEDS]
+    pops = {}
+    for device in (CPU, cuda):
+        agents = [warm_agent(s, algo=algo) for s in SEEDS]
+        if device.type == "cuda":
+            moved = []
+            for a in agents:
+                m = Agent(config(a.cfg.run.seed, algo=algo, device="cuda"), cuda)
+                m.load_state_dict(a.state_dict())
+                moved.append(m)
+            agents = moved
+        pops[device.type] = Population.from_agents(agents)
+    g = torch.Generator().manual_seed(9)
+    for bs in zip(*per_run):
+        eps = torch.randn(len(SEEDS), 2, BATCH, 3, generator=g)
+        for device in (CPU, cuda):
+            e = eps.to(device)
+            pops[device.type].noise = lambda batch, e=e: (e[:, 0], e[:, 1])
+            pops[device.type].update(stack_batches(bs, device))
+    for k in range(len(SEEDS)):
+        got = {n: t.cpu() for n, t in tensors(pops["cuda"].unstack(k)).items()}
+        assert_close(got, tensors(pops["cpu"].unstack(k)), 1e-4)

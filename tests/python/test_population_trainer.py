@@ -3,6 +3,8 @@ population against the same run alone, determinism, resume, and the refusals."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 torch = pytest.importorskip("torch", reason="the trainer tests need torch (scripts/setup.sh installs it)")
@@ -78,3 +80,22 @@ def test_a_population_resumes_only_together(tmp_path):
     assert p.returncode == 2 and "resumes together" in p.stderr and "task2_sac_her_s0 at 2" in p.stderr, p.stderr[-2000:]
     assert {f.name: f.read_bytes() for f in run.iterdir() if f.is_file()} == before
     assert not (tmp_path / "task2_sac_her_s1").exists()
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU (scripts/gpu_check.sh runs it on one)")
+@pytest.mark.parametrize("algo", ["sac", "ddpg"])
+def test_a_population_trains_on_cuda(tmp_path, algo):
+    """``--device cuda``: networks, noise and updates on the GPU, envs and planner on the
+    CPU; the runs finish. DDPG's updates draw no noise, so its first row's losses are the
+    CPU population's to 1e-3 (SAC's noise comes from the GPU's generator, another stream)."""
+    train(tmp_path / "gpu", "--algo", algo, "--method", "silp", "--seeds", "0", "1", "--device", "cuda")
+    train(tmp_path / "cpu", "--algo", algo, "--method", "silp", "--seeds", "0", "1", "--update-impl", "autograd")
+    for seed in (0, 1):
+        name = f"task2_{algo}_silp_s{seed}"
+        for f in RUN_FILES:
+            assert (tmp_path / "gpu" / name / f).stat().st_size > 0, f
+        got, want = metrics(tmp_path / "gpu" / name)[0], metrics(tmp_path / "cpu" / name)[0]
+        for k in ("losses/critic", "losses/actor", "losses/bc"):
+            assert math.isfinite(float(got[k])), k
+            if algo == "ddpg":
+                assert float(got[k]) == pytest.approx(float(want[k]), rel=1e-3), k
