@@ -115,7 +115,7 @@ def stack_adam_state(opts: list[torch.optim.Optimizer], per_run: list[list[torch
 
 
 def stack_batches(batches: Sequence[Batch], device: torch.device) -> TensorBatch:
-    """One batch per run, as the (R, B, ...) float32 tensors :meth:`PopulationSAC.update` takes."""
+    """One batch per run, as the (R, B, ...) float32 tensors :meth:`Population.update` takes."""
     return TensorBatch(*(torch.as_tensor(np.stack(field), dtype=torch.float32, device=device) for field in zip(*batches)))
 
 
