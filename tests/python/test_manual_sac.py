@@ -49,6 +49,9 @@ def params(agent: Agent) -> dict[str, torch.Tensor]:
         ({"algo": "ddpg", "hidden": (48, 32, 16), "matmul_precision": "bf16", "q_filter_return": "all"}, 16),
         ({"algo": "ddpg", "hidden": (32, 16), "goal_delta": False, "q_filter": False}, 16),
         ({"algo": "ddpg", "hidden": (32, 16), "n_step": 3}, 0),
+        # the paper's network (512, 256, 64), where Table I runs the hand-written update
+        ({"hidden": (512, 256, 64)}, 16),
+        ({"algo": "ddpg", "hidden": (512, 256, 64)}, 16),
         # both BLAS backends (trainer/gemm.py) on layers wide enough for numpy's
         ({"hidden": (64, 48), "gemm": "openblas"}, 16),
         ({"hidden": (64, 48), "gemm": "torch"}, 16),
@@ -64,9 +67,13 @@ def test_manual_update_matches_autograd(kw, n_demo):
     assert auto.manual is None and man.manual is not None
     pa, pm = params(auto), params(man)
     assert pa.keys() == pm.keys()
+    # Rounding grows with the width summed over: on the paper's 512-wide layers the two
+    # orders differ by up to ~2e-5 of a tensor's largest entry after eight Adam steps; a
+    # wrong gradient moves entries by a sizeable part of an Adam step (lr 1e-4 to 1e-3).
+    rtol = 5e-5 if max(kw.get("hidden", (0,))) >= 256 else 1e-5
     for k in pa:
         scale = pa[k].abs().max().item() + 1e-6
-        assert (pa[k] - pm[k]).abs().max().item() <= 1e-5 * scale, k
+        assert (pa[k] - pm[k]).abs().max().item() <= rtol * scale, k
     assert any((p - q).abs().max() > 0 for p, q in zip(params(trained("manual", bs[:1], n_demo, **kw)[0]).values(), pm.values()))
     for a, m in zip(m_auto, m_man):
         assert a.keys() == m.keys()
