@@ -26,7 +26,6 @@ says whether a config is covered.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import torch
@@ -34,7 +33,7 @@ from torch import nn
 
 from trainer.config import manual_supported
 from trainer.gemm import TORCH, Gemm
-from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, BF16Linear, noise
+from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, BF16Linear, noise, squashed_logp
 
 if TYPE_CHECKING:
     from trainer.agent import Agent, TensorBatch
@@ -42,7 +41,6 @@ if TYPE_CHECKING:
 BF16 = torch.bfloat16
 NARROW = 32
 """Input widths below which :func:`backward` forms a weight gradient as a transposed product."""
-LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
 
 
 def linears(seq: nn.Sequential) -> list[nn.Linear]:
@@ -270,8 +268,7 @@ class ManualSAC:
         eps_all = torch.cat([noise(mu_all[:n], ag.generator), noise(mu_all[n:], ag.generator)])
         u = mu_all + std_all * eps_all
         a_all = torch.tanh(u)
-        logp_all = (-0.5 * ((u - mu_all) / std_all) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
-        logp_all = logp_all - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
+        logp_all = squashed_logp(u, mu_all, std_all, log_std)
         a2, logp2 = a_all[:n], logp_all[:n]
         a, logp, mu, ls_raw, std, eps = a_all[n:], logp_all[n:], mu_all[n:], ls_all[n:], std_all[n:], eps_all[n:]
 

@@ -79,6 +79,17 @@ def noise(like: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor
     return torch.randn(like.shape, generator=generator, dtype=like.dtype, device=like.device)
 
 
+LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
+
+
+def squashed_logp(u: torch.Tensor, mu: torch.Tensor, std: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
+    """log pi(tanh(u)) of a tanh-squashed diagonal Gaussian N(mu, std^2) sampled at ``u``,
+    summed over the last dimension, with the tanh correction of Haarnoja et al. 2018,
+    App. C in its stable form ``2 (log 2 - u - softplus(-2u))``."""
+    logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
+    return logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
+
+
 class Actor(nn.Module):
     """Deterministic (DDPG) or tanh-Gaussian (SAC) policy. ``forward`` gives the
     deterministic action ``tanh(mu(s))`` in both cases; that is what evaluation, the BC
@@ -109,8 +120,7 @@ class Actor(nn.Module):
         std = log_std.exp()
         u = mu + std * noise(mu, generator)
         a = torch.tanh(u)
-        logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
-        logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
+        logp = squashed_logp(u, mu, std, log_std)
         return a, logp, torch.tanh(mu)
 
 

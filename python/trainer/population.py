@@ -35,7 +35,6 @@ also does fewer products.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -45,10 +44,8 @@ from torch import nn
 from trainer.agent import Agent, TensorBatch, polyak
 from trainer.config import TrainConfig, manual_supported
 from trainer.manual_sac import adam_step, scalar_adam_step
-from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, GoalDelta
+from trainer.networks import LOG_STD_MAX, LOG_STD_MIN, GoalDelta, squashed_logp
 from trainer.replay import ACT, Batch
-
-LOG_2PI_HALF = 0.5 * math.log(2 * math.pi)
 
 OPTIMISERS = {"actor": "actor_opt", "critics": "critic_opt", "log_alpha": "alpha_opt"}
 """The ``Agent`` optimiser of each optimised group of :func:`run_tensors`."""
@@ -257,9 +254,7 @@ class Population:
         std = log_std.exp()
         u = mu + std * eps
         a = torch.tanh(u)
-        logp = (-0.5 * ((u - mu) / std) ** 2 - log_std - LOG_2PI_HALF).sum(-1)
-        logp = logp - (2 * (math.log(2) - u - nn.functional.softplus(-2 * u))).sum(-1)
-        return a, logp, torch.tanh(mu)
+        return a, squashed_logp(u, mu, std, log_std), torch.tanh(mu)
 
     def q(self, critics: list[torch.Tensor], x: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """Every critic of every run: (R, n, B) from states (R, B, d) and actions (R, B, 3)."""
