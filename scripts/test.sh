@@ -20,6 +20,8 @@ if cargo tree -p silp-graph -e normal --prefix none | grep -E '^(mcap|safetensor
   exit 1
 fi
 export SILP_ENV_BIN="$CARGO_TARGET_DIR/release/silp-env"
+# type-check the trainer and the python package (settings: pyproject.toml [tool.mypy])
+.venv/bin/python -m mypy
 if [ "$quick" = 1 ]; then
   .venv/bin/python -m pytest tests/python -q -m "not slow"
 else

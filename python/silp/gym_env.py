@@ -17,6 +17,7 @@ is registered without a ``TimeLimit`` wrapper.
 
 from __future__ import annotations
 
+import secrets
 from typing import Any
 
 import gymnasium as gym
@@ -191,7 +192,7 @@ class SilpVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         if seed is None and not self._seeded:
-            seed = int(np.random.SeedSequence().entropy % (2**63))
+            seed = secrets.randbits(63)  # fresh OS entropy, as gymnasium's unseeded reset
         self._seeded = True
         obs = self._venv.reset(seed).copy()
         self._state = obs

@@ -14,7 +14,10 @@ usual mean of ``J_i``.
 from __future__ import annotations
 
 import copy
+import operator
 import warnings
+from collections.abc import Sequence
+from functools import reduce
 from typing import NamedTuple
 
 import numpy as np
@@ -49,11 +52,11 @@ def bc_loss(pi_demo: torch.Tensor, a_demo: torch.Tensor, q_filter: torch.Tensor)
     return (q_filter * ((pi_demo - a_demo) ** 2).sum(-1)).sum()
 
 
-def polyak(target: list[torch.Tensor], source: list[torch.Tensor], tau: float) -> None:
+def polyak(target: Sequence[torch.Tensor], source: Sequence[torch.Tensor], tau: float) -> None:
     """``t <- t + tau (s - t)`` for every pair of parameters, in one fused multi-tensor
     kernel. Takes parameter lists made once: listing a module's parameters costs ~0.1 ms."""
     with torch.no_grad():
-        torch._foreach_lerp_(target, source, tau)
+        torch._foreach_lerp_(list(target), list(source), tau)
 
 
 class Agent:
@@ -146,7 +149,7 @@ class Agent:
             return metrics
         alpha = self.log_alpha.exp().detach()
         y = self.td_target(b, alpha)
-        critic_loss = sum(((c(b.obs, b.act) - y) ** 2).mean() for c in self.critics)
+        critic_loss: torch.Tensor = reduce(operator.add, [((c(b.obs, b.act) - y) ** 2).mean() for c in self.critics])
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
@@ -229,13 +232,17 @@ class Agent:
             d["actor_ema"] = [e.state_dict() for e in self.actor_emas]
         return d
 
-    def export_actor(self, actor: nn.Module | None = None) -> nn.Module:
-        """A copy of the actor (or of ``actor``, an average or kept copy of it) that takes raw
-        states and has the plain layout: the goal-offset feature and the normaliser folded
-        into its first layer."""
+    def export_actor(self, actor: nn.Module | None = None) -> Actor:
+        """A copy of the actor (or of ``actor``, an average or kept copy of it, an
+        :class:`Actor`) that takes raw states and has the plain layout: the goal-offset
+        feature and the normaliser folded into its first layer."""
         actor = copy.deepcopy(self.actor if actor is None else actor).cpu()
+        if not isinstance(actor, Actor):
+            raise TypeError(f"export_actor takes an Actor, got {type(actor).__name__}")
         if isinstance(actor.pre, GoalDelta):  # obs_norm is off then (config check)
-            actor.body[0] = fold_goal_delta(actor.body[0])
+            layer = actor.body[0]
+            assert isinstance(layer, nn.Linear)
+            actor.body[0] = fold_goal_delta(layer)
             actor.pre = nn.Identity()
         first = actor.body[0]
         assert isinstance(first, nn.Linear)

@@ -77,6 +77,7 @@ def train_main(argv: list[str] | None = None) -> int:
         "--seeds 0 1 2 ... instead of --seed trains those runs as one population in this process. "
         "Subcommands: silp-train sweep|report|planning-time|dynamic|diagnose --help.",
     )
+    assert cfg is not None  # tyro returns a config when it does not exit
     from trainer.checkpoint import CheckpointError
     from trainer.population_trainer import PopulationTrainer
     from trainer.train import NanLossError, Trainer

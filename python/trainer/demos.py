@@ -80,7 +80,7 @@ def collect_policy_demos(cfg: TrainConfig) -> tuple[np.ndarray, ...]:
 
             e = run_episodes(venv, silp.split_seed(cfg.run.seed + 7919 * k, rounds), actor_policy(actor))
             for i in np.flatnonzero(e.success):
-                ep = e.episode(i)[:5]
+                ep = e.episode(int(i))[:5]
                 parts.append(ep)
                 got += len(ep[0])
     cat = [np.concatenate([p[j] for p in parts])[: cfg.method.bc_demos] for j in range(5)]

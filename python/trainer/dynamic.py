@@ -78,11 +78,11 @@ def plot_trajectories(cells: dict, path: Path, per_panel: int = 3) -> None:
         for c, lab in enumerate(labels):
             ax = axes[r][c]
             e = cells[(lab, s, False)]
-            changed = [i for i in range(len(e.length)) if change_step(e, i) is not None]
+            changed = {i: k for i in range(len(e.length)) if (k := change_step(e, i)) is not None}
             # successes first: they show how the policy adapts to the change
             shown = sorted(changed, key=lambda i: not e.success[i])[:per_panel]
             for n, i in enumerate(shown):
-                k = change_step(e, i)
+                k = changed[i]
                 v = e.visited[: e.length[i] + 1, i]
                 col = colors[n % len(colors)]
                 ax.plot(v[: k + 1, 3], v[: k + 1, 4], color="0.6", lw=1.2)
@@ -154,10 +154,10 @@ def main(argv: list[str] | None = None) -> int:
     for lab, pol in policies.items():
         for s in scenarios:
             for f in filters:
-                row, e = evaluate(pol, args.task, s, f, args.episodes, args.seed, args.safety_margin)
+                row, episodes = evaluate(pol, args.task, s, f, args.episodes, args.seed, args.safety_margin)
                 row["policy"] = lab
                 rows.append(row)
-                cells[(lab, s, f)] = e
+                cells[(lab, s, f)] = episodes
                 print(f"[{len(rows)}/{total}] {lab} {s} filter={'on' if f else 'off'}: success {row['success_rate']:.3f}, "
                       f"{row['collisions_per_1000']:.0f} collisions/1000 ep. ({row['wall_s']:.1f} s)", flush=True)
                 (args.out / "dynamic.json").write_text(json.dumps(rows, indent=1))

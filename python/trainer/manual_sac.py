@@ -43,8 +43,11 @@ NARROW = 32
 """Input widths below which :func:`backward` forms a weight gradient as a transposed product."""
 
 
-def linears(seq: nn.Sequential) -> list[nn.Linear]:
-    """The Linear layers of an MLP built by ``networks.mlp`` (ReLU between them, nothing else)."""
+def linears(seq: nn.Module | torch.Tensor) -> list[nn.Linear]:
+    """The Linear layers of an MLP built by ``networks.mlp`` (an ``nn.Sequential`` of Linear
+    layers with ReLU between them, nothing else); raises ``TypeError`` for anything else."""
+    if not isinstance(seq, nn.Sequential):
+        raise TypeError(f"manual update needs an nn.Sequential MLP, found {type(seq).__name__}")
     layers = [m for m in seq if isinstance(m, nn.Linear)]
     others = [m for m in seq if not isinstance(m, (nn.Linear, nn.ReLU))]
     if others:

@@ -44,7 +44,9 @@ def run_prm(config, draws: list[int], seed: int, samples: int, k: int) -> dict:
     import silp
 
     env = silp.Env(seed=seed, config=config.replace(max_steps=100_000))
-    times, found, reached, outcomes = [], 0, 0, {}
+    times: list[float] = []
+    found, reached = 0, 0
+    outcomes: dict[str, int] = {}
     n = len(draws)
     for i in draws:
         ep = episode(env, seed, i)

@@ -93,7 +93,7 @@ class Run:
 
     def record(self) -> dict:
         c = self.cfg
-        rec = {"name": self.name, "task": c.env.task, "algo": c.algo.name, "method": c.method.name, "seed": c.run.seed, "state": self.state,
+        rec: dict[str, object] = {"name": self.name, "task": c.env.task, "algo": c.algo.name, "method": c.method.name, "seed": c.run.seed, "state": self.state,
                "action": self.action, "epochs": c.run.epochs, "log": self.log, "started": self.started, "ended": self.ended,
                "wall_s": round(self.wall_s, 2), "host": self.host, "error": self.error}
         if c.method.name == "bc":
@@ -362,7 +362,9 @@ def base_config(overrides: list[str]) -> TrainConfig:
 
     preset, overrides = split_preset(overrides)
     default = preset_config(preset) if preset else None
-    return tyro.cli(TrainConfig, args=overrides, default=default, prog="silp-train", config=CLI_STYLE)  # its --help lists these settings
+    cfg = tyro.cli(TrainConfig, args=overrides, default=default, prog="silp-train", config=CLI_STYLE)  # its --help lists these settings
+    assert cfg is not None  # tyro returns a config when it does not exit
+    return cfg
 
 
 def main(argv: list[str]) -> int:
@@ -392,6 +394,7 @@ def main(argv: list[str]) -> int:
         print(f"silp-train sweep: {e}", file=sys.stderr)
         return 2
     signal.signal(signal.SIGTERM, _raise_interrupt)
+    backend: LocalBackend | RayBackend
     try:
         if args.backend == "ray":
             backend = RayBackend(args.ray_address, args.jobs)

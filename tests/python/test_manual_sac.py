@@ -8,7 +8,7 @@ import torch
 
 from trainer.agent import Agent
 from trainer.config import ConfigError, TrainConfig
-from trainer.replay import ReplayBuffer
+from trainer.replay import OBS, ReplayBuffer
 
 
 def batches(n: int, seed: int = 0) -> list:
@@ -195,3 +195,18 @@ def test_scalar_adam_step_is_the_optimisers_own_step_bit_for_bit():
     assert xs[0].item() != 0.0 and torch.equal(xs[0], xs[1])
     s0, s1 = opts[0].state_dict()["state"][0], opts[1].state_dict()["state"][0]
     assert all(torch.equal(s0[k], s1[k]) for k in ("step", "exp_avg", "exp_avg_sq"))
+
+
+def test_networks_of_the_wrong_kind_are_refused_by_name():
+    from trainer.manual_sac import linears
+
+    mlp = torch.nn.Sequential(torch.nn.Linear(4, 8), torch.nn.ReLU(), torch.nn.Linear(8, 2))
+    assert [tuple(m.weight.shape) for m in linears(mlp)] == [(8, 4), (2, 8)]
+    with pytest.raises(TypeError, match="nn.Sequential MLP, found Linear"):
+        linears(torch.nn.Linear(4, 8))
+    with pytest.raises(TypeError, match="Linear/ReLU MLPs, found Tanh"):
+        linears(torch.nn.Sequential(torch.nn.Linear(4, 8), torch.nn.Tanh()))
+    agent = Agent(TrainConfig.of(), torch.device("cpu"))
+    assert agent.export_actor().body[0].in_features == OBS  # raw states, whatever the training input
+    with pytest.raises(TypeError, match="export_actor takes an Actor, got Linear"):
+        agent.export_actor(torch.nn.Linear(4, 8))
