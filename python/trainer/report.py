@@ -14,6 +14,10 @@ setting but the per-run ones (:data:`PER_RUN`), else :class:`ReportError`. It wr
   of the last five evaluations, the best one, and the environment steps to the first
   evaluation at or above ``--reach`` (default 90 %; issue 4 compares SILP's steps to 90 %
   with the baselines'), averaged over the seeds that got there.
+- ``runs.md``: one line per run folder, where its figures come from: task, algo, method,
+  seed, final success, epochs, training minutes (``wall_s``), and from its
+  ``environment.json`` the code (``source_commit``) and CPU (``cpu_id``) of each start or
+  resume, with the epoch it started from.
 - ``fig4_task{T}.png``: the paper's Fig. 4 for task T, success rate and accumulated
   environment steps over epochs, mean with a ±std band over seeds, one line per method;
   ``curves.png`` has every task, one row each.
@@ -37,20 +41,28 @@ from trainer.paper import TABLE_I
 METHOD_LABEL = {"baseline": "baseline", "her": "HER", "silp": "SILP", "bc": "BC"}
 
 
-def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
-    """(task, algo, method) -> [(config, metrics rows)] for every run folder under ``root``."""
-    groups: dict[tuple, list] = defaultdict(list)
-    paths: dict[tuple, list[Path]] = defaultdict(list)
+def run_folders(root: Path) -> list[tuple[Path, dict, list[dict]]]:
+    """(folder, config, metrics rows) of every run folder under ``root`` (a folder with a
+    ``config.json`` and a ``metrics.csv`` of at least one row), in path order."""
+    out = []
     for m in sorted(root.rglob("metrics.csv")):
         cfg_path = m.parent / "config.json"
         if not cfg_path.exists():
             continue
-        cfg = json.loads(cfg_path.read_text())
         with m.open(newline="") as f:
             rows = [{k: read_cell(v) for k, v in r.items()} for r in csv.DictReader(f)]
         if rows:
-            groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
-            paths[(cfg["task"], cfg["algo"], cfg["method"])].append(m)
+            out.append((m.parent, json.loads(cfg_path.read_text()), rows))
+    return out
+
+
+def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
+    """(task, algo, method) -> [(config, metrics rows)] for every run folder under ``root``."""
+    groups: dict[tuple, list] = defaultdict(list)
+    paths: dict[tuple, list[Path]] = defaultdict(list)
+    for folder, cfg, rows in run_folders(root):
+        groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
+        paths[(cfg["task"], cfg["algo"], cfg["method"])].append(folder)
     for key, runs in groups.items():
         sets = {_eval_set(cfg) for cfg, _ in runs}
         if len(sets) > 1:
@@ -58,7 +70,7 @@ def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
             raise ReportError(f"runs of task {key[0]} {key[1]}-{key[2]} were evaluated on different sets ({names}); report them from separate folders")
         differ = _differing_settings([cfg for cfg, _ in runs])
         if differ:
-            names = ", ".join(sorted(str(m.parent) for m in paths[key]))
+            names = ", ".join(sorted(str(folder) for folder in paths[key]))
             raise ReportError(
                 f"runs of task {key[0]} {key[1]}-{key[2]} were trained with different settings ({', '.join(differ)}): {names}; "
                 "report them from separate folders"
@@ -396,6 +408,37 @@ FIGURE_FORMATS = (".png", ".pdf", ".svg")
 SVG for papers)."""
 
 
+def _starts(folder: Path) -> tuple[str, str]:
+    """The code and CPU cells of :func:`runs_markdown` from ``folder/environment.json`` (one
+    entry per start or resume, trainer.provenance); "–" without one."""
+    path = folder / "environment.json"
+    if not path.exists():
+        return "–", "–"
+    entries = json.loads(path.read_text())
+    code = ", ".join(f"`{(e.get('source_commit') or '?')[:7]}{'+dirty' if 'dirty' in (e.get('source_commit') or '') else ''}` from {e['epoch']}"
+                     for e in entries)
+    cpus = ", ".join(dict.fromkeys(str(e.get("cpu_id", "?")) for e in entries))
+    return code, cpus
+
+
+def runs_markdown(root: Path) -> str:
+    """``runs.md``: one line per run folder under ``root`` (see the module docstring)."""
+    lines = ["| run | task | algo-method | seed | final success (%) | epochs | training (min) | code (`source_commit` from epoch) | CPU (`cpu_id`) |",
+             "|---|---:|---|---:|---:|---:|---:|---|---|"]
+    for folder, cfg, rows in run_folders(root):
+        last = rows[-1]
+        sr, wall = last.get("eval/success_rate", float("nan")), last.get("wall_s", float("nan"))
+        code, cpus = _starts(folder)
+        name = folder.relative_to(root).as_posix()
+        lines.append(f"| `{name}` | {cfg['task']} | {str(cfg['algo']).upper()}-{cfg['method']} | {cfg['seed']} | "
+                     f"{_number(100 * sr, '.0f')} | {_number(last.get('epoch'), '.0f')} | {_number(wall / 60, '.1f')} | {code} | {cpus} |")
+    return "\n".join(lines)
+
+
+def _number(x, fmt: str) -> str:
+    return format(x, fmt) if isinstance(x, float) and np.isfinite(x) else "–"
+
+
 def save_figure(fig, path: Path) -> None:
     """``fig`` as ``path`` (PNG) and beside it as PDF and SVG, each through a temporary name."""
     for suffix in FIGURE_FORMATS:
@@ -429,8 +472,9 @@ def main(argv: list[str] | None = None) -> int:
     md = table1_markdown(rows, groups)
     (out / "table1.md").write_text(md + "\n")
     write_table1_csv(rows, out / "table1.csv")
+    (out / "runs.md").write_text(runs_markdown(a.runs) + "\n")
     figure(groups, out / "curves.png")
-    written = ["table1.md", "table1.csv", "table.md", "curves.png"]
+    written = ["table1.md", "table1.csv", "table.md", "runs.md", "curves.png"]
     for t in sorted({k[0] for k in groups}):
         figure(groups, out / f"fig4_task{t}.png", [t])
         written.append(f"fig4_task{t}.png")

@@ -290,6 +290,21 @@ def test_report_table1_from_known_metrics(tmp_path):
     assert (rep / "table.md").read_text().count("\n") == 2 + 3 + 2
 
 
+def test_report_lists_each_run_with_its_code_and_cpu(tmp_path):
+    runs = tmp_path / "runs"
+    _hand_made_run(runs, 2, "sac", "silp", 0, {"eval/success_rate": 0.53, "wall_s": 90.0, "env_steps": 1000})
+    _hand_made_run(runs / "more", 3, "ddpg", "her", 1, {"eval/success_rate": 0.29, "wall_s": 30.0, "env_steps": 500})
+    starts = [{"epoch": 0, "source_commit": "034307e995b5786fe5197d672bf420951b24ee36", "cpu_id": "AuthenticAMD family 23 model 1"},
+              {"epoch": 400, "source_commit": "5eb88bb+dirty", "cpu_id": "AuthenticAMD family 25 model 1"}]
+    (runs / "task2_sac_silp_s0" / "environment.json").write_text(json.dumps(starts))
+    assert cli("report", str(runs), "--out", str(tmp_path / "rep")).returncode == 0
+    lines = (tmp_path / "rep" / "runs.md").read_text().splitlines()
+    assert len(lines) == 2 + 2
+    assert lines[2] == ("| `more/task3_ddpg_her_s1` | 3 | DDPG-her | 1 | 29 | 40 | 0.5 | – | – |")
+    assert lines[3] == ("| `task2_sac_silp_s0` | 2 | SAC-silp | 0 | 53 | 40 | 1.5 | `034307e` from 0, `5eb88bb+dirty` from 400 | "
+                        "AuthenticAMD family 23 model 1, AuthenticAMD family 25 model 1 |")
+
+
 def test_report_refuses_to_average_runs_of_different_settings(tmp_path):
     """Seeds of one row must share every training setting; a field an older config lacks
     counts with its legacy value (stay_fraction 0), and per-run fields (seed, out) may differ."""
