@@ -16,7 +16,6 @@ from __future__ import annotations
 import copy
 import operator
 import warnings
-from collections.abc import Sequence
 from functools import reduce
 from typing import NamedTuple
 
@@ -52,11 +51,11 @@ def bc_loss(pi_demo: torch.Tensor, a_demo: torch.Tensor, q_filter: torch.Tensor)
     return (q_filter * ((pi_demo - a_demo) ** 2).sum(-1)).sum()
 
 
-def polyak(target: Sequence[torch.Tensor], source: Sequence[torch.Tensor], tau: float) -> None:
+def polyak(target: list[torch.Tensor], source: list[torch.Tensor], tau: float) -> None:
     """``t <- t + tau (s - t)`` for every pair of parameters, in one fused multi-tensor
     kernel. Takes parameter lists made once: listing a module's parameters costs ~0.1 ms."""
     with torch.no_grad():
-        torch._foreach_lerp_(list(target), list(source), tau)
+        torch._foreach_lerp_(target, source, tau)
 
 
 class Agent:
@@ -81,11 +80,11 @@ class Agent:
         self.actor_emas = [copy.deepcopy(self.actor).requires_grad_(False) for _ in cfg.eval.actor_ema]
         # (target, source) parameter lists of the Polyak updates after each step; parameters are
         # updated and loaded in place, so the lists stay valid.
-        self.critic_pairs = (list(self.critics_target.parameters()), list(self.critics.parameters()))
-        self.actor_target_params = None if self.actor_target is None else list(self.actor_target.parameters())
-        self.ema_params = [list(e.parameters()) for e in self.actor_emas]
+        self.critic_pairs: tuple[list[torch.Tensor], list[torch.Tensor]] = (list(self.critics_target.parameters()), list(self.critics.parameters()))
+        self.actor_target_params: list[torch.Tensor] | None = None if self.actor_target is None else list(self.actor_target.parameters())
+        self.ema_params: list[list[torch.Tensor]] = [list(e.parameters()) for e in self.actor_emas]
         # fused Adam: one kernel per step instead of one per tensor (CPU and CUDA, torch >= 2.4)
-        self.actor_params = list(self.actor.parameters())
+        self.actor_params: list[torch.Tensor] = list(self.actor.parameters())
         self.actor_opt = torch.optim.Adam(self.actor_params, lr=cfg.algo.actor_lr, fused=True)
         self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.algo.critic_lr, fused=True)
         self.log_alpha = torch.zeros(1, device=device, requires_grad=True)

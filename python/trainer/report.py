@@ -56,11 +56,12 @@ def run_folders(root: Path) -> list[tuple[Path, dict, list[dict]]]:
     return out
 
 
-def load_runs(root: Path) -> dict[tuple, list[tuple[dict, list[dict]]]]:
-    """(task, algo, method) -> [(config, metrics rows)] for every run folder under ``root``."""
+def load_runs(root: Path, folders: list[tuple[Path, dict, list[dict]]] | None = None) -> dict[tuple, list[tuple[dict, list[dict]]]]:
+    """(task, algo, method) -> [(config, metrics rows)] for every run folder under ``root``
+    (``folders``: :func:`run_folders` of ``root``, when already read)."""
     groups: dict[tuple, list] = defaultdict(list)
     paths: dict[tuple, list[Path]] = defaultdict(list)
-    for folder, cfg, rows in run_folders(root):
+    for folder, cfg, rows in run_folders(root) if folders is None else folders:
         groups[(cfg["task"], cfg["algo"], cfg["method"])].append((cfg, rows))
         paths[(cfg["task"], cfg["algo"], cfg["method"])].append(folder)
     for key, runs in groups.items():
@@ -421,11 +422,12 @@ def _starts(folder: Path) -> tuple[str, str]:
     return code, cpus
 
 
-def runs_markdown(root: Path) -> str:
-    """``runs.md``: one line per run folder under ``root`` (see the module docstring)."""
+def runs_markdown(root: Path, folders: list[tuple[Path, dict, list[dict]]]) -> str:
+    """``runs.md``: one line per run folder of ``folders`` (:func:`run_folders` of ``root``;
+    see the module docstring)."""
     lines = ["| run | task | algo-method | seed | final success (%) | epochs | training (min) | code (`source_commit` from epoch) | CPU (`cpu_id`) |",
              "|---|---:|---|---:|---:|---:|---:|---|---|"]
-    for folder, cfg, rows in run_folders(root):
+    for folder, cfg, rows in folders:
         last = rows[-1]
         sr, wall = last.get("eval/success_rate", float("nan")), last.get("wall_s", float("nan"))
         code, cpus = _starts(folder)
@@ -458,7 +460,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--reach must be in (0, 1], got {a.reach}")
     out = a.out or a.runs
     try:
-        groups = load_runs(a.runs)
+        folders = run_folders(a.runs)
+        groups = load_runs(a.runs, folders)
     except ReportError as e:
         print(f"silp-train report: {e}", file=sys.stderr)
         return 2
@@ -472,7 +475,7 @@ def main(argv: list[str] | None = None) -> int:
     md = table1_markdown(rows, groups)
     (out / "table1.md").write_text(md + "\n")
     write_table1_csv(rows, out / "table1.csv")
-    (out / "runs.md").write_text(runs_markdown(a.runs) + "\n")
+    (out / "runs.md").write_text(runs_markdown(a.runs, folders) + "\n")
     figure(groups, out / "curves.png")
     written = ["table1.md", "table1.csv", "table.md", "runs.md", "curves.png"]
     for t in sorted({k[0] for k in groups}):
